@@ -1,0 +1,173 @@
+//! WebPlant: the web transport of [`crate::plant`] bound to the FMI export layer.
+
+use crate::fmi2::{Model, ModelInfo, VarDef, Values, Variability};
+use crate::plant::{Plant, PlantParams};
+use crate::var_table;
+use crate::G0;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+// Defaults of MODEL.md §4, as constants so the variable table (and so the XML) can carry
+// them; `tests::table_starts_are_the_plant_defaults` ties them to `PlantParams::default()`.
+const L0: f64 = 0.3;
+const K0: f64 = 9468.5;
+const H0: f64 = 40e-6;
+const RHO0: f64 = 1390.0;
+const W0: f64 = K0 * L0 / (4.0e9 * H0);
+const RU0: f64 = 0.035;
+const RCORE: f64 = 0.0125;
+const JFIX0: f64 = 7.5e-5 * G0 - 0.5 * PI * RHO0 * W0 * (RU0 * RU0 * RU0 * RU0 - RCORE * RCORE * RCORE * RCORE);
+const WU0: f64 = RHO0 * W0 * PI * (RU0 * RU0 - RCORE * RCORE) * G0;
+const C0: f64 = 3.5e-3 * G0;
+const B0: f64 = 5.0e-5 * G0;
+const KM0: f64 = 0.01 * G0;
+
+const C: Variability = Variability::Continuous;
+
+var_table!(VARS, V {
+    u_u = VarDef::real_input("u_u", "V", 0.0, C, "Unwind drive voltage (torque command; positive brakes the web)"),
+    u_r = VarDef::real_input("u_r", "V", 0.0, C, "Rewind drive voltage (positive winds the web on)"),
+    omega_u = VarDef::real_output("omega_u", "rad/s", C, "Unwind roll speed (encoder)"),
+    omega_r = VarDef::real_output("omega_r", "rad/s", C, "Rewind roll speed (encoder)"),
+    theta_u = VarDef::real_output("theta_u", "rad", C, "Unwind roll angle since start (encoder)"),
+    theta_r = VarDef::real_output("theta_r", "rad", C, "Rewind roll angle since start (encoder)"),
+    tension = VarDef::real_output("tension", "N", C, "Web tension at the load cell").display("kgf").min(0.0),
+    v_u = VarDef::real_output("v_u", "m/s", C, "Surface speed of the unwind roll"),
+    v_r = VarDef::real_output("v_r", "m/s", C, "Surface speed of the rewind roll"),
+    R_u = VarDef::real_output("R_u", "m", C, "True unwind roll radius"),
+    R_r = VarDef::real_output("R_r", "m", C, "True rewind roll radius"),
+    tension_0 = VarDef::real_param("tension_0", "N", 0.5 * G0, "Initial web tension, rolls at rest").display("kgf").min(0.0),
+    L = VarDef::real_param("L", "m", L0, "Total free web length between the rolls").min(0.0),
+    K = VarDef::real_param("K", "N/m", K0, "Web spring constant (K L = E A)").min(0.0),
+    R_u0 = VarDef::real_param("R_u0", "m", RU0, "Initial unwind roll radius").min(0.0),
+    R_r0 = VarDef::real_param("R_r0", "m", RCORE, "Initial rewind roll radius").min(0.0),
+    R_core = VarDef::real_param("R_core", "m", RCORE, "Core radius of both rolls").min(0.0),
+    h = VarDef::real_param("h", "m", H0, "Web thickness").min(0.0),
+    rho = VarDef::real_param("rho", "kg/m3", RHO0, "Web density (roll inertia only)").min(0.0),
+    w = VarDef::real_param("w", "m", W0, "Web width (roll inertia only)").min(0.0),
+    J_fix_u = VarDef::real_param("J_fix_u", "kg.m2", JFIX0, "Unwind motor + hub inertia (without web)").min(0.0),
+    J_fix_r = VarDef::real_param("J_fix_r", "kg.m2", JFIX0, "Rewind motor + hub inertia (without web)").min(0.0),
+    b_u = VarDef::real_param("b_u", "N.m.s/rad", B0, "Unwind bearing (viscous) friction coefficient").min(0.0),
+    b_r = VarDef::real_param("b_r", "N.m.s/rad", B0, "Rewind bearing (viscous) friction coefficient").min(0.0),
+    C_u = VarDef::real_param("C_u", "N.m", C0, "Unwind Coulomb friction torque").min(0.0),
+    C_r = VarDef::real_param("C_r", "N.m", C0, "Rewind Coulomb friction torque").min(0.0),
+    C_su = VarDef::real_param("C_su", "N.m", C0, "Unwind static (breakaway) friction torque").min(0.0),
+    C_sr = VarDef::real_param("C_sr", "N.m", C0, "Rewind static (breakaway) friction torque").min(0.0),
+    K_u = VarDef::real_param("K_u", "N.m/V", KM0, "Unwind motor torque constant").min(0.0),
+    K_r = VarDef::real_param("K_r", "N.m/V", KM0, "Rewind motor torque constant").min(0.0),
+    W_u = VarDef::real_param("W_u", "N", WU0, "Weight of the unwind roll (eccentricity torque)").min(0.0),
+    e_u = VarDef::real_param("e_u", "m", 0.0, "Eccentricity of the unwind roll").min(0.0),
+    phi_u = VarDef::real_param("phi_u", "rad", 0.0, "Initial angle of the eccentricity"),
+    omega_eps = VarDef::real_param("omega_eps", "rad/s", 1e-4, "Karnopp stick window: |omega| below it counts as at rest").min(0.0),
+    max_step = VarDef::real_param("max_step", "s", crate::plant::MAX_STEP_DEFAULT, "Largest internal RK4 sub-step").min(0.0),
+    tau_lc = VarDef::real_param("tau_lc", "s", 0.0, "Load-cell first-order lag time constant (0: ideal load cell)").min(0.0),
+    web_attached = VarDef::bool_param("web_attached", true, "false detaches the web: rolls run alone (friction identification)"),
+});
+
+/// Reads the plant parameters from the FMU's values.
+pub fn params_from(v: &Values) -> PlantParams {
+    PlantParams {
+        L: v.real(V::L),
+        K: v.real(V::K),
+        R_u0: v.real(V::R_u0),
+        R_r0: v.real(V::R_r0),
+        R_core: v.real(V::R_core),
+        h: v.real(V::h),
+        rho: v.real(V::rho),
+        w: v.real(V::w),
+        J_fix_u: v.real(V::J_fix_u),
+        J_fix_r: v.real(V::J_fix_r),
+        b_u: v.real(V::b_u),
+        b_r: v.real(V::b_r),
+        C_u: v.real(V::C_u),
+        C_r: v.real(V::C_r),
+        C_su: v.real(V::C_su),
+        C_sr: v.real(V::C_sr),
+        K_u: v.real(V::K_u),
+        K_r: v.real(V::K_r),
+        W_u: v.real(V::W_u),
+        e_u: v.real(V::e_u),
+        phi_u: v.real(V::phi_u),
+        omega_eps: v.real(V::omega_eps),
+        max_step: v.real(V::max_step),
+        tension_0: v.real(V::tension_0),
+        tau_lc: v.real(V::tau_lc),
+        web_attached: v.boolean(V::web_attached),
+    }
+}
+
+static INFO: ModelInfo = ModelInfo {
+    model_identifier: "WebPlant",
+    description: "Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity",
+    version: env!("CARGO_PKG_VERSION"),
+    default_start: 0.0,
+    default_stop: 10.0,
+    default_step: 1e-3,
+    documentation: include_str!("plant_doc.html"),
+};
+
+/// The WebPlant FMU model.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct WebPlant {
+    plant: Plant,
+}
+
+impl Model for WebPlant {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn variables() -> &'static [VarDef] {
+        VARS
+    }
+
+    fn setup(values: &Values, _start_time: f64) -> Result<Self, String> {
+        Ok(WebPlant { plant: Plant::new(params_from(values))? })
+    }
+
+    fn outputs(&self, v: &mut Values, _time: f64) -> Result<(), String> {
+        let o = self.plant.outputs();
+        v.set_real(V::omega_u, o.omega_u);
+        v.set_real(V::omega_r, o.omega_r);
+        v.set_real(V::theta_u, o.theta_u);
+        v.set_real(V::theta_r, o.theta_r);
+        v.set_real(V::tension, o.tension);
+        v.set_real(V::v_u, o.v_u);
+        v.set_real(V::v_r, o.v_r);
+        v.set_real(V::R_u, o.R_u);
+        v.set_real(V::R_r, o.R_r);
+        Ok(())
+    }
+
+    fn do_step(&mut self, v: &Values, _time: f64, h: f64, _events: &mut Vec<String>) -> Result<(), String> {
+        self.plant.advance(v.real(V::u_u), v.real(V::u_r), h).map_err(|e| e.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_starts_are_the_plant_defaults() {
+        let from_table = params_from(&Values::from_table(VARS));
+        let d = PlantParams::default();
+        let a = serde_json::to_value(&from_table).unwrap();
+        let b = serde_json::to_value(&d).unwrap();
+        for (k, va) in a.as_object().unwrap() {
+            let vb = &b[k];
+            match (va.as_f64(), vb.as_f64()) {
+                (Some(x), Some(y)) => assert!((x - y).abs() <= 1e-15 * y.abs().max(1e-300), "{k}: table {x} vs default {y}"),
+                _ => assert_eq!(va, vb, "{k}"),
+            }
+        }
+    }
+
+    #[test]
+    fn every_plant_parameter_is_in_the_table() {
+        let b = serde_json::to_value(PlantParams::default()).unwrap();
+        for k in b.as_object().unwrap().keys() {
+            assert!(VARS.iter().any(|v| v.name == k), "PlantParams::{k} has no FMU parameter");
+        }
+    }
+}
