@@ -1,0 +1,108 @@
+//! The designed controller parameters as an SSP parameter file (`.ssv`, SSP 1.0
+//! SystemStructureParameterValues), to be applied as start values of TensionController.fmu
+//! by the harness or an SSP's ParameterBinding.
+//!
+//! The parameter names are exactly [`ControllerParams`]'s field names, which are the
+//! controller FMU's parameter names (INTERFACE.md). The set is the proposed controller
+//! (Case 4): `feedback = 1`, `inertia_compensation = true`, `b_hat = b_u`, `C_hat = C_u`,
+//! the designed gains, and the controller's knowledge of the line (radii, web, drives,
+//! start-up profile) taken from the design's plant parameters.
+
+use super::analysis::Design;
+use crate::control::ControllerParams;
+use serde_json::Value;
+
+/// The controller parameters the design produces (Case 4 observer settings).
+pub fn controller_params(d: &Design) -> ControllerParams {
+    let p = &d.config.plant;
+    let s = &d.config.startup;
+    let base = ControllerParams::default();
+    ControllerParams {
+        inertia_compensation: true,
+        b_hat: p.b_u,
+        C_hat: p.C_u,
+        K_pt: d.gains.K_pt,
+        K_it: d.gains.K_it,
+        K_ps: d.gains.K_ps,
+        K_is: d.gains.K_is,
+        K_po: d.observer.K_po,
+        K_io: d.observer.K_io,
+        T_f: d.observer.T_f,
+        // Song's filter with the PI observer's bandwidth (MODEL.md §4: ω_f = 1/T_f = 66.7 rad/s)
+        omega_f: 1.0 / d.observer.T_f,
+        R_u0: p.R_u0,
+        R_r0: p.R_r0,
+        h: p.h,
+        R_core: p.R_core,
+        J_fix_u: p.J_fix_u,
+        rho: p.rho,
+        w: p.w,
+        K_u: p.K_u,
+        K_r: p.K_r,
+        t_hold: s.t_hold,
+        accel: s.accel,
+        v_final: s.v_final,
+        ..base
+    }
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// The `.ssv` document for a set of controller parameters.
+pub fn ssv_document(name: &str, c: &ControllerParams) -> Result<String, String> {
+    c.validate().map_err(|e| format!("designed controller parameters are invalid: {e}"))?;
+    let v = serde_json::to_value(c).map_err(|e| e.to_string())?;
+    let obj = v.as_object().ok_or("ControllerParams did not serialise to a map")?;
+    let mut s = String::new();
+    s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    s.push_str(&format!(
+        "<ssv:ParameterSet xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
+         xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" version=\"1.0\" name=\"{}\">\n",
+        esc(name)
+    ));
+    s.push_str("  <ssv:Parameters>\n");
+    for (k, val) in obj {
+        let body = if k == "feedback" {
+            format!("<ssv:Integer value=\"{}\"/>", i32::from(c.feedback))
+        } else {
+            match val {
+                Value::Bool(b) => format!("<ssv:Boolean value=\"{b}\"/>"),
+                Value::Number(n) => {
+                    let x = n.as_f64().ok_or_else(|| format!("{k} is not a number"))?;
+                    format!("<ssv:Real value=\"{x:e}\"/>")
+                }
+                other => return Err(format!("parameter {k} has no SSV type ({other})")),
+            }
+        };
+        s.push_str(&format!("    <ssv:Parameter name=\"{}\">{body}</ssv:Parameter>\n", esc(k)));
+    }
+    s.push_str("  </ssv:Parameters>\n</ssv:ParameterSet>\n");
+    Ok(s)
+}
+
+/// Parse the parameters of an `.ssv` written by [`ssv_document`] (name → value as f64; Booleans
+/// as 0/1). A small reader for tests and tools, not a general XML parser.
+pub fn read_ssv_values(text: &str) -> Result<Vec<(String, f64)>, String> {
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let l = line.trim();
+        if !l.starts_with("<ssv:Parameter name=") {
+            continue;
+        }
+        let name = l
+            .split('"')
+            .nth(1)
+            .ok_or_else(|| format!("bad parameter line: {l}"))?
+            .to_string();
+        let value = l.split("value=\"").nth(1).and_then(|r| r.split('"').next()).ok_or_else(|| format!("no value: {l}"))?;
+        let x = match value {
+            "true" => 1.0,
+            "false" => 0.0,
+            v => v.parse::<f64>().map_err(|e| format!("{name}: {e}"))?,
+        };
+        out.push((name, x));
+    }
+    Ok(out)
+}
