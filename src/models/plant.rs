@@ -139,8 +139,22 @@ impl Model for WebPlant {
         Ok(())
     }
 
-    fn do_step(&mut self, v: &Values, _time: f64, h: f64, _events: &mut Vec<String>) -> Result<(), String> {
-        self.plant.advance(v.real(V::u_u), v.real(V::u_r), h).map_err(|e| e.to_string())
+    fn do_step(&mut self, v: &Values, time: f64, h: f64, events: &mut Vec<String>) -> Result<(), String> {
+        let before = self.plant.state;
+        self.plant.advance(v.real(V::u_u), v.real(V::u_r), h).map_err(|e| e.to_string())?;
+        let after = self.plant.state;
+        let t = time + h;
+        for (roll, w0, w1) in [("unwind", before.omega_u, after.omega_u), ("rewind", before.omega_r, after.omega_r)] {
+            if w0 == 0.0 && w1 != 0.0 {
+                events.push(format!("t = {t:.6} s: {roll} roll breaks away (omega = {w1:.3e} rad/s)"));
+            } else if w0 != 0.0 && w1 == 0.0 {
+                events.push(format!("t = {t:.6} s: {roll} roll sticks"));
+            }
+        }
+        if self.plant.params.web_attached && (before.tension > 0.0) != (after.tension > 0.0) {
+            events.push(format!("t = {t:.6} s: web {}", if after.tension > 0.0 { "taut again" } else { "goes slack (tension held at 0)" }));
+        }
+        Ok(())
     }
 }
 
