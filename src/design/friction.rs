@@ -197,7 +197,6 @@ pub fn identify_fmu(fmu: &Path, params: &PlantParams, spec: &FrictionIdSpec) -> 
         Ok(w[0])
     };
     let res = run_series(spec, p.K_u, p.omega_eps, &mut step, format!("fmu:{}", fmu.display()));
-    drop(step);
     let _ = inst.terminate();
     res
 }

@@ -106,13 +106,16 @@ pub fn equilibrium(p: &PlantParams, op: &OpPoint) -> Result<(PlantState, f64, f6
     Ok((s, u_u, u_r))
 }
 
+/// (A, B, the right-hand side at the equilibrium) of [`numerical_jacobian`].
+pub type NumericalJacobian = (Matrix3<f64>, Matrix3x2<f64>, [f64; 3]);
+
 /// Central-difference Jacobian of the plant's own right-hand side
 /// ([`Plant::derivatives`]) with respect to (t, ω_u, ω_r) and (u_u, u_r), at the
 /// equilibrium of `op`. Returns (A, B, the residual derivative at the equilibrium).
 pub fn numerical_jacobian(
     p: &PlantParams,
     op: &OpPoint,
-) -> Result<(Matrix3<f64>, Matrix3x2<f64>, [f64; 3]), String> {
+) -> Result<NumericalJacobian, String> {
     let plant = Plant::new(p.clone())?;
     let (s0, u_u, u_r) = equilibrium(p, op)?;
     if s0.omega_u.abs() <= 100.0 * p.omega_eps || s0.omega_r.abs() <= 100.0 * p.omega_eps {

@@ -174,9 +174,16 @@ pub fn text(d: &Design, friction: Option<&FrictionId>) -> String {
         d.eccentricity.R_u_end * 1e3
     );
     if let Some(f) = friction {
-        let _ = writeln!(out, "\n== Friction identification (31), Fig. 10 ==");
+        let _ = writeln!(out, "\n== Friction identification (31), Fig. 10 ({}, no web, torque mode) ==", f.source);
         for s in &f.samples {
-            let _ = writeln!(out, "   u_u = {:7.3} V  torque = {:.5e} N m  ω = {:9.4} rad/s", s.u, s.torque, s.omega);
+            let _ = writeln!(
+                out,
+                "   u_u = {:7.3} V  torque = {:.5e} N m  ω = {:9.4} rad/s{}",
+                s.u,
+                s.torque,
+                s.omega,
+                if s.stuck { "  (stuck: below static friction, not fitted)" } else { "" }
+            );
         }
         let _ = writeln!(
             out,
