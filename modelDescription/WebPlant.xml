@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="WebPlant" guid="{7f9ba543-efb3-05d8-d633-14860dcddd16}" description="Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="WebPlant" guid="{a7d06717-c3c8-e9ad-41f2-c5bc72248c4b}" description="Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="WebPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
@@ -26,10 +26,10 @@
   <DefaultExperiment startTime="0" stopTime="10" stepSize="0.001"/>
   <ModelVariables>
     <ScalarVariable name="u_u" valueReference="0" description="Unwind drive voltage (torque command; positive brakes the web)" causality="input" variability="continuous">
-      <Real unit="V" start="0"/>
+      <Real unit="V" start="1.7500000000000002"/>
     </ScalarVariable>
     <ScalarVariable name="u_r" valueReference="1" description="Rewind drive voltage (positive winds the web on)" causality="input" variability="continuous">
-      <Real unit="V" start="0"/>
+      <Real unit="V" start="0.625"/>
     </ScalarVariable>
     <ScalarVariable name="omega_u" valueReference="2" description="Unwind roll speed (encoder)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>

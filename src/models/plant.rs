@@ -25,8 +25,11 @@ const KM0: f64 = 0.01 * G0;
 const C: Variability = Variability::Continuous;
 
 var_table!(VARS, V {
-    u_u = VarDef::real_input("u_u", "V", 0.0, C, "Unwind drive voltage (torque command; positive brakes the web)"),
-    u_r = VarDef::real_input("u_r", "V", 0.0, C, "Rewind drive voltage (positive winds the web on)"),
+    // Start values: the voltages whose torques balance the default tension_0 on both rolls, so
+    // the plant left alone with its defaults is at rest (with zero voltages the web would pull
+    // the empty rewind core backwards, which is an error).
+    u_u = VarDef::real_input("u_u", "V", RU0 * 0.5 / 0.01, C, "Unwind drive voltage (torque command; positive brakes the web)"),
+    u_r = VarDef::real_input("u_r", "V", RCORE * 0.5 / 0.01, C, "Rewind drive voltage (positive winds the web on)"),
     omega_u = VarDef::real_output("omega_u", "rad/s", C, "Unwind roll speed (encoder)"),
     omega_r = VarDef::real_output("omega_r", "rad/s", C, "Rewind roll speed (encoder)"),
     theta_u = VarDef::real_output("theta_u", "rad", C, "Unwind roll angle since start (encoder)"),
