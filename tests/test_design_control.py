@@ -22,8 +22,8 @@ RTOL = 1e-6
 
 
 def _binary():
-    if not BIN.exists():
-        subprocess.run(["cargo", "build", "--release", "--bin", "webtension"], cwd=REPO, check=True)
+    # always ask cargo: a no-op when up to date, a rebuild when the design code changed
+    subprocess.run(["cargo", "build", "--release", "--bin", "webtension"], cwd=REPO, check=True)
     return BIN
 
 
