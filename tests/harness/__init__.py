@@ -1,0 +1,1 @@
+"""The FMPy co-simulation harness of the web-tension FMUs (see harness/master.py)."""

@@ -1,0 +1,464 @@
+"""A small co-simulation master on top of FMPy's FMU2Slave.
+
+It couples any set of FMI 2.0 Co-Simulation FMUs through a connection table
+given as data::
+
+    system = System({"plant": "dist/WebPlant.fmu", "controller": "dist/TensionController.fmu"},
+                    connections=[("plant.tension", "controller.tension_meas"), ...])
+    system.initialize(start_values={"plant": {"tension_0": 5.88}, "controller": {...}})
+    result = system.run(10.0, step_size=1e-3, record=["plant.tension", "controller.u_u"])
+
+Variables are named, never numbered: value references are looked up in each
+FMU's modelDescription.xml.
+
+Coupling scheme ("gauss-seidel", the default, the order of INTERFACE.md): at
+every communication point the FMUs are visited in an order derived from the
+ModelStructure (an FMU whose outputs do not depend directly on its inputs comes
+before the FMUs it feeds).  For each FMU in that order its outputs are read and
+written to the inputs they are connected to; then every FMU takes its step.
+A loop of connections through FMUs that all have direct feedthrough is an
+algebraic loop and is refused.  There is no extra delay: an FMU with direct
+feedthrough sees the inputs of the same communication point.
+
+The "jacobi" scheme is what many masters do: all FMUs step, then all outputs
+are read and passed on, so every connection carries the value of the previous
+communication point (a one-step delay).  It is here to compare third-party
+masters with the harness on equal terms.
+
+Results are NumPy structured arrays with a ``time`` column and one column per
+recorded variable, named ``"<instance>.<variable>"``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import time as _time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference, fmi2Integer, fmi2Boolean
+
+FMI2_OK, FMI2_WARNING = 0, 1
+_STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
+
+
+class MasterError(RuntimeError):
+    """An FMI call failed or the system is ill-formed."""
+
+
+def _split(name: str) -> tuple[str, str]:
+    instance, sep, variable = name.partition(".")
+    if not sep or not variable:
+        raise ValueError(f"{name!r} is not of the form '<instance>.<variable>'")
+    return instance, variable
+
+
+@dataclass
+class Component:
+    """One FMU instance and what the master needs to drive it fast."""
+
+    name: str
+    filename: str
+    model_description: object = None
+    slave: FMU2Slave = None
+    unzipdir: str = None
+    variables: dict = field(default_factory=dict)
+    feedthrough: dict = field(default_factory=dict)  # output name -> set of input names
+
+    def __post_init__(self):
+        md = read_model_description(self.filename, validate=False)
+        if md.coSimulation is None:
+            raise MasterError(f"{self.filename} is not a Co-Simulation FMU")
+        if md.fmiVersion != "2.0":
+            raise MasterError(f"{self.filename}: FMI {md.fmiVersion}, need 2.0")
+        self.model_description = md
+        self.variables = {v.name: v for v in md.modelVariables}
+        inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+        for unknown in md.outputs:
+            if unknown.dependencies is None:  # FMI 2.0: no attribute = depends on everything
+                deps = set(inputs)
+            else:
+                deps = {d.name for d in unknown.dependencies if d.name in inputs}
+            self.feedthrough[unknown.variable.name] = deps
+
+    def variable(self, name: str):
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise MasterError(f"{self.name} ({self.model_description.modelName}) has no variable {name!r}") from None
+
+    def start_value(self, name: str):
+        """The start value declared in the model description, typed."""
+        v = self.variable(name)
+        if v.start is None:
+            return None
+        if v.type == "Real":
+            return float(v.start)
+        if v.type in ("Integer", "Enumeration"):
+            return int(v.start)
+        if v.type == "Boolean":
+            return v.start in ("true", "1", True)
+        return v.start
+
+    def instantiate(self):
+        md = self.model_description
+        self.unzipdir = extract(self.filename)
+        self.slave = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
+        self.slave.instantiate()
+
+    def set_values(self, values: Mapping):
+        """Set start values (parameters, inputs) by name, each with its declared type."""
+        for name, value in values.items():
+            v = self.variable(name)
+            vr = [v.valueReference]
+            if v.type == "Real":
+                self.slave.setReal(vr, [float(value)])
+            elif v.type in ("Integer", "Enumeration"):
+                if isinstance(value, bool):
+                    raise TypeError(f"{self.name}.{name} is Integer, got a bool")
+                self.slave.setInteger(vr, [int(value)])
+            elif v.type == "Boolean":
+                if not isinstance(value, (bool, np.bool_)):
+                    raise TypeError(f"{self.name}.{name} is Boolean, got {value!r}")
+                self.slave.setBoolean(vr, [bool(value)])
+            elif v.type == "String":
+                self.slave.setString(vr, [str(value)])
+            else:
+                raise MasterError(f"{self.name}.{name}: unsupported type {v.type}")
+
+    def get_value(self, name: str):
+        v = self.variable(name)
+        vr = [v.valueReference]
+        if v.type == "Real":
+            return self.slave.getReal(vr)[0]
+        if v.type in ("Integer", "Enumeration"):
+            return self.slave.getInteger(vr)[0]
+        if v.type == "Boolean":
+            return bool(self.slave.getBoolean(vr)[0])
+        return self.slave.getString(vr)[0]
+
+    def free(self):
+        if self.slave is not None:
+            try:
+                self.slave.terminate()
+            except Exception:
+                pass
+            self.slave.freeInstance()
+            self.slave = None
+        if self.unzipdir:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+            self.unzipdir = None
+
+
+class _Plan:
+    """Pre-resolved value references and reusable ctypes buffers of one component."""
+
+    def __init__(self, comp: Component, outputs: list[str], inputs: list[str]):
+        self.comp = comp
+        self.out_names = outputs
+        self.in_names = inputs
+        f = comp.slave._functions  # the raw ctypes functions, no Python wrapper per call
+        self.c = comp.slave.component
+        self.get_real = f["fmi2GetReal"]
+        self.set_real = f["fmi2SetReal"]
+        self.do_step = f["fmi2DoStep"]
+        self.n_out = len(outputs)
+        self.n_in = len(inputs)
+        self.out_vr = (fmi2ValueReference * max(1, self.n_out))(*[comp.variable(n).valueReference for n in outputs])
+        self.out_buf = (fmi2Real * max(1, self.n_out))()
+        self.out_np = np.frombuffer(self.out_buf, dtype=np.float64, count=max(1, self.n_out))
+        self.in_vr = (fmi2ValueReference * max(1, self.n_in))(*[comp.variable(n).valueReference for n in inputs])
+        self.in_buf = (fmi2Real * max(1, self.n_in))()
+        self.in_np = np.frombuffer(self.in_buf, dtype=np.float64, count=max(1, self.n_in))
+        for n in outputs + inputs:
+            if comp.variable(n).type != "Real":
+                raise MasterError(f"{comp.name}.{n}: only Real variables can be connected or recorded")
+
+
+class System:
+    """FMUs plus a connection table, simulated with a fixed communication step."""
+
+    def __init__(self, fmus: Mapping[str, str], connections: Sequence[tuple[str, str]], scheme: str = "gauss-seidel",
+                 zero_start: bool = False):
+        """``zero_start`` (Jacobi only): the connections carry 0.0 into the first step instead of
+        the initial outputs, as fmpy.ssp.simulate_ssp does."""
+        if scheme not in ("gauss-seidel", "jacobi"):
+            raise ValueError(f"unknown coupling scheme {scheme!r}")
+        if zero_start and scheme != "jacobi":
+            raise ValueError("zero_start applies to the jacobi scheme only")
+        self.scheme = scheme
+        self.zero_start = zero_start
+        self.components = {name: Component(name, str(path)) for name, path in fmus.items()}
+        self.connections = []
+        sinks = set()
+        for src, dst in connections:
+            si, sv = _split(src)
+            di, dv = _split(dst)
+            for inst, var, causality in ((si, sv, "output"), (di, dv, "input")):
+                if inst not in self.components:
+                    raise MasterError(f"connection {src} -> {dst}: no FMU instance {inst!r}")
+                v = self.components[inst].variable(var)
+                if v.causality != causality:
+                    raise MasterError(f"connection {src} -> {dst}: {inst}.{var} is {v.causality}, not {causality}")
+            if dst in sinks:
+                raise MasterError(f"input {dst} is connected twice")
+            sinks.add(dst)
+            self.connections.append((si, sv, di, dv))
+        self.order = self._evaluation_order()
+        self.time = None
+        self._k = 0
+        self._t0 = 0.0
+        self._h = None
+        self._plans = None
+        self._record_key = None
+        self.fmu_seconds = 0.0  # time spent inside FMI calls, when profiling
+
+    # ------------------------------------------------------------------ order
+    def _evaluation_order(self) -> list[str]:
+        """Topological order of the FMUs along connections into feedthrough inputs."""
+        edges = {name: set() for name in self.components}
+        indeg = {name: 0 for name in self.components}
+        for si, sv, di, dv in self.connections:
+            dst = self.components[di]
+            if any(dv in deps for deps in dst.feedthrough.values()) and di not in edges[si]:
+                if si == di:
+                    raise MasterError(f"algebraic loop: {si}.{sv} -> {di}.{dv} feeds straight through {di}")
+                edges[si].add(di)
+                indeg[di] += 1
+        order, ready = [], [n for n in self.components if indeg[n] == 0]
+        while ready:
+            n = ready.pop(0)
+            order.append(n)
+            for m in sorted(edges[n]):
+                indeg[m] -= 1
+                if indeg[m] == 0:
+                    ready.append(m)
+        if len(order) != len(self.components):
+            loop = sorted(n for n in self.components if n not in order)
+            raise MasterError(f"algebraic loop through FMUs with direct feedthrough: {', '.join(loop)}")
+        return order
+
+    # ------------------------------------------------------------------ set up
+    def initialize(self, start_values: Mapping[str, Mapping] | None = None, start_time: float = 0.0):
+        """Instantiate every FMU, apply start values, and initialise the coupled system.
+
+        Inside initialization mode the connected values are propagated in the
+        evaluation order, so an FMU that computes its initial state from its
+        inputs (the controller's bumpless start) sees its neighbours' initial outputs.
+        """
+        start_values = start_values or {}
+        for name in start_values:
+            if name not in self.components:
+                raise MasterError(f"start values for unknown FMU instance {name!r}")
+        for name in self.order:
+            comp = self.components[name]
+            comp.instantiate()
+            comp.slave.setupExperiment(startTime=start_time)
+            comp.set_values(start_values.get(name, {}))
+        for name in self.order:
+            self.components[name].slave.enterInitializationMode()
+        self._plans = None
+        self._build_plans([])
+        self._exchange_all()
+        for name in self.order:
+            self.components[name].slave.exitInitializationMode()
+        self._t0 = start_time
+        self._k = 0
+        self._h = None
+        self.time = start_time
+        if self.scheme == "jacobi":
+            # Connection values are those of the initial point; the first step uses them.
+            self._exchange_all()
+
+    def _build_plans(self, record: Sequence[str]):
+        outs = {n: [] for n in self.components}
+        ins = {n: [] for n in self.components}
+        for si, sv, di, dv in self.connections:
+            if sv not in outs[si]:
+                outs[si].append(sv)
+            ins[di].append(dv)
+        for r in record:
+            inst, var = _split(r)
+            if inst not in self.components:
+                raise MasterError(f"cannot record {r}: no FMU instance {inst!r}")
+            if var not in outs[inst]:
+                outs[inst].append(var)
+        plans = {n: _Plan(self.components[n], outs[n], ins[n]) for n in self.components}
+        # routes: for each destination plan, the pairs (src plan, src index, dst index)
+        self._routes = {n: [] for n in self.components}
+        for si, sv, di, dv in self.connections:
+            self._routes[si].append((plans[di], plans[si].out_names.index(sv), ins[di].index(dv)))
+        self._record_cols = []
+        for r in record:
+            inst, var = _split(r)
+            self._record_cols.append((plans[inst], plans[inst].out_names.index(var)))
+        self._plans = plans
+        self._record_key = tuple(record)
+
+    @staticmethod
+    def _check(status: int, what: str, comp: Component, t: float):
+        if status > FMI2_WARNING:
+            raise MasterError(f"{what} of {comp.name} returned fmi2{_STATUS.get(status, status)} at t = {t:.6f} s")
+
+    def _exchange_all(self, t: float = 0.0):
+        """Read outputs and set connected inputs, FMU by FMU in evaluation order."""
+        for name in self.order:
+            p = self._plans[name]
+            if p.n_out:
+                self._check(p.get_real(p.c, p.out_vr, p.n_out, p.out_buf), "fmi2GetReal", p.comp, t)
+            for dst, i, j in self._routes[name]:
+                dst.in_buf[j] = p.out_buf[i]
+            for dst in {id(d): d for d, _, _ in self._routes[name]}.values():
+                self._check(dst.set_real(dst.c, dst.in_vr, dst.n_in, dst.in_buf), "fmi2SetReal", dst.comp, t)
+
+    # ------------------------------------------------------------------ run
+    def run(self, stop_time: float, step_size: float, record: Sequence[str] = (), profile: bool = False) -> np.ndarray:
+        """Simulate from the current time to ``stop_time`` with communication step ``step_size``.
+
+        Returns a structured array with one row per communication point from
+        the current time to ``stop_time`` (both included).  Each row holds the
+        values at that point after the exchange (plant outputs and the
+        controller outputs computed from them).
+        """
+        if self.time is None:
+            raise MasterError("initialize() first")
+        if not step_size > 0:
+            raise ValueError(f"step_size must be positive, got {step_size}")
+        n_float = (stop_time - self.time) / step_size
+        n = int(round(n_float))
+        if n < 0 or abs(n - n_float) > 1e-6:
+            raise ValueError(f"stop time {stop_time} is not a whole number of steps of {step_size} s from {self.time}")
+        # Communication points are start_time + k * step_size with k counted from the
+        # start, so that a run split in pieces (or replayed from a saved state) meets
+        # exactly the same floating-point times as an uninterrupted one.
+        if self._h != step_size:
+            self._t0, self._k, self._h = self.time, 0, step_size
+        record = list(record)
+        if self._record_key != tuple(record):
+            self._build_plans(record)
+        order = [self._plans[name] for name in self.order]
+        routes = [self._routes[name] for name in self.order]
+        set_targets = [list({id(d): d for d, _, _ in self._routes[name]}.values()) for name in self.order]
+        cols = self._record_cols
+        data = np.empty((n + 1, 1 + len(cols)))
+        check = self._check
+        t0, k0 = self._t0, self._k
+        jacobi = self.scheme == "jacobi"
+        clock = _time.perf_counter
+        fmu_time = 0.0
+
+        for k in range(n + 1):
+            t = t0 + (k0 + k) * step_size
+            if jacobi:
+                # outputs were read after the previous step; connections carry them now
+                if k == 0:
+                    for p in order:
+                        if p.n_out:
+                            check(p.get_real(p.c, p.out_vr, p.n_out, p.out_buf), "fmi2GetReal", p.comp, t)
+                for p, r in zip(order, routes):
+                    for dst, i, j in r:
+                        dst.in_buf[j] = 0.0 if (self.zero_start and k0 + k == 0) else p.out_buf[i]
+            else:
+                for p, r, targets in zip(order, routes, set_targets):
+                    if p.n_out:
+                        if profile:
+                            c0 = clock()
+                            st = p.get_real(p.c, p.out_vr, p.n_out, p.out_buf)
+                            fmu_time += clock() - c0
+                        else:
+                            st = p.get_real(p.c, p.out_vr, p.n_out, p.out_buf)
+                        if st > 1:
+                            check(st, "fmi2GetReal", p.comp, t)
+                    for dst, i, j in r:
+                        dst.in_buf[j] = p.out_buf[i]
+                    for dst in targets:
+                        if profile:
+                            c0 = clock()
+                            st = dst.set_real(dst.c, dst.in_vr, dst.n_in, dst.in_buf)
+                            fmu_time += clock() - c0
+                        else:
+                            st = dst.set_real(dst.c, dst.in_vr, dst.n_in, dst.in_buf)
+                        if st > 1:
+                            check(st, "fmi2SetReal", dst.comp, t)
+            row = data[k]
+            row[0] = t
+            for c, (p, i) in enumerate(cols, start=1):
+                row[c] = p.out_buf[i]
+            if k == n:
+                break
+            if jacobi:
+                for p in order:
+                    if p.n_in:
+                        check(p.set_real(p.c, p.in_vr, p.n_in, p.in_buf), "fmi2SetReal", p.comp, t)
+            for p in order:
+                if profile:
+                    c0 = clock()
+                    st = p.do_step(p.c, t, step_size, 0)
+                    fmu_time += clock() - c0
+                else:
+                    st = p.do_step(p.c, t, step_size, 0)
+                if st > 1:
+                    check(st, "fmi2DoStep", p.comp, t)
+            if jacobi:
+                for p in order:
+                    if p.n_out:
+                        check(p.get_real(p.c, p.out_vr, p.n_out, p.out_buf), "fmi2GetReal", p.comp, t + step_size)
+        self._k = k0 + n
+        self.time = t0 + self._k * step_size
+        self.fmu_seconds += fmu_time
+        dtype = [("time", np.float64)] + [(name, np.float64) for name in record]
+        out = np.empty(n + 1, dtype=dtype)
+        for c, (name, _) in enumerate(dtype):
+            out[name] = data[:, c]
+        return out
+
+    # ------------------------------------------------------------------ state
+    def get_state(self):
+        """Save the state of every FMU (fmi2GetFMUstate) and the master's time."""
+        states = {}
+        for name, comp in self.components.items():
+            if not comp.model_description.coSimulation.canGetAndSetFMUstate:
+                raise MasterError(f"{name} cannot get and set its FMU state")
+            states[name] = comp.slave.getFMUstate()
+        return {"time": self.time, "clock": (self._t0, self._k, self._h), "fmu": states}
+
+    def set_state(self, state):
+        for name, s in state["fmu"].items():
+            self.components[name].slave.setFMUstate(s)
+        self.time = state["time"]
+        self._t0, self._k, self._h = state["clock"]
+        if self.scheme == "jacobi":
+            self._exchange_outputs_only()
+
+    def _exchange_outputs_only(self):
+        for p in self._plans.values():
+            if p.n_out:
+                self._check(p.get_real(p.c, p.out_vr, p.n_out, p.out_buf), "fmi2GetReal", p.comp, self.time)
+
+    def free_state(self, state):
+        for name, s in state["fmu"].items():
+            self.components[name].slave.freeFMUstate(s)
+
+    # ------------------------------------------------------------------ misc
+    def get(self, name: str):
+        inst, var = _split(name)
+        return self.components[inst].get_value(var)
+
+    def terminate(self):
+        for name in reversed(self.order):
+            self.components[name].free()
+        self.time = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.terminate()

@@ -1,0 +1,93 @@
+"""Run a scenario of scenarios.py with the master of master.py.
+
+    from harness.simulation import simulate
+    result = simulate(Scenario("Case4"), plant="dist/WebPlant.fmu", controller="dist/TensionController.fmu")
+    result["plant.tension"]   # N, one value per communication point
+
+Results are cached per process (a scenario is deterministic), so tests and
+the study can ask for the same run many times and pay once.
+"""
+
+from __future__ import annotations
+
+import os
+from functools import lru_cache
+
+import numpy as np
+
+from .fmuinfo import read_model_info
+from .master import System
+from .scenarios import PLANT_CONTROLLER, RECORD, Scenario, start_values
+
+
+def _defaults(path):
+    info = read_model_info(path)
+    return {name: v.start for name, v in info.variables.items()}
+
+
+def check_step_size(step_size: float, sample_period: float):
+    """The communication step must be a whole multiple of the controller's sample period."""
+    ratio = step_size / sample_period
+    if step_size <= 0 or round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9:
+        raise ValueError(
+            f"communication step {step_size} s is not a multiple of the controller's sample_period {sample_period} s"
+        )
+
+
+def make_system(scenario: Scenario, plant, controller, scheme="gauss-seidel", connections=PLANT_CONTROLLER,
+                zero_start=False):
+    """An initialised System for ``scenario`` (the caller terminates it)."""
+    plant_defaults = _defaults(plant)
+    controller_defaults = _defaults(controller)
+    starts = start_values(scenario, plant_defaults, controller_defaults)
+    sample_period = starts["controller"].get("sample_period", controller_defaults["sample_period"])
+    check_step_size(scenario.step_size, sample_period)
+    system = System({"plant": plant, "controller": controller}, connections, scheme=scheme, zero_start=zero_start)
+    try:
+        system.initialize(starts)
+    except Exception:
+        system.terminate()
+        raise
+    return system
+
+
+def available(record, plant):
+    """The names in ``record`` that the plant FMU actually has (third-party plants may offer fewer)."""
+    names = set(read_model_info(plant).variables)
+    return tuple(r for r in record if not r.startswith("plant.") or r.split(".", 1)[1] in names)
+
+
+@lru_cache(maxsize=None)
+def _simulate(scenario, plant, plant_mtime, controller, controller_mtime, scheme, record, zero_start):
+    system = make_system(scenario, plant, controller, scheme=scheme, zero_start=zero_start)
+    try:
+        result = system.run(scenario.stop_time, scenario.step_size, record=record)
+    finally:
+        system.terminate()
+    result.setflags(write=False)
+    return result
+
+
+def simulate(scenario: Scenario, plant, controller, scheme="gauss-seidel", record=RECORD, zero_start=False) -> np.ndarray:
+    """Simulate ``scenario`` from 0 to its stop time; a read-only structured array.
+
+    ``scheme`` and ``zero_start`` choose the coupling (see master.System).
+    """
+    plant, controller = os.path.abspath(plant), os.path.abspath(controller)
+    record = available(tuple(record), plant)
+    return _simulate(scenario, plant, os.path.getmtime(plant), controller, os.path.getmtime(controller), scheme, record,
+                     zero_start)
+
+
+def value_at(result: np.ndarray, name: str, t: float) -> float:
+    """The value of ``name`` at the communication point nearest ``t``."""
+    i = int(np.argmin(np.abs(result["time"] - t)))
+    if abs(result["time"][i] - t) > 1e-9 + 0.5 * (result["time"][1] - result["time"][0]):
+        raise ValueError(f"no communication point near t = {t}")
+    return float(result[name][i])
+
+
+def window(result: np.ndarray, t_start: float, t_end: float) -> np.ndarray:
+    """The rows with t_start <= time <= t_end (with a tolerance of a nanosecond)."""
+    t = result["time"]
+    return result[(t >= t_start - 1e-9) & (t <= t_end + 1e-9)]
