@@ -64,22 +64,11 @@ def test_ecospy(fmus, case):
     assert worst <= E5_MAX and rms <= E5_RMS, (worst, rms)
 
 
-def _fmpy_ssp_or_known_limit(ssp, case, capsys):
-    from fmpy.fmi1 import FMICallException
-
-    try:
-        return run_fmpy_ssp(ssp, case)
-    except FMICallException:
-        log = capsys.readouterr().out
-        if "past its core" in log:
-            pytest.xfail("fmpy.ssp starts connections at 0 V: the rewind, at its core, turns back in the first "
-                         "step and WebPlant stops with an error (reported to the plant's owner)")
-        raise
-
-
 @pytest.mark.parametrize("case", CASES)
-def test_fmpy_ssp(ssp_file, fmus, case, capsys):
-    theirs = _fmpy_ssp_or_known_limit(ssp_file, case, capsys)
+def test_fmpy_ssp(ssp_file, fmus, case):
+    # fmpy.ssp starts every connection at 0 V: in the first step the tension pulls the bare
+    # rewind core back a little (less than a turn, which WebPlant allows), then the loop takes over.
+    theirs = run_fmpy_ssp(ssp_file, case)
     assert difference(theirs, harness(fmus, case, scheme="jacobi", zero_start=True))[0] <= ROUND_OFF
     worst, rms = difference(theirs, harness(fmus, case), t_from=5.0)
     assert worst <= E5_MAX and rms <= E5_RMS, (worst, rms)

@@ -448,7 +448,7 @@ pub enum PlantError {
     /// time [s] from the start of the failing `advance` call to the start of
     /// the sub-step in which it happened (0 from `derivatives`).
     UnwindCoreReached { time_hint: f64, radius: f64 },
-    /// The rewind roll turned backwards past its first layer: `R_r < R_core`.
+    /// The rewind roll turned backwards more than one turn past its core: `R_r0 + h θ_r/2π < R_core − h`.
     RewindCoreReached { time_hint: f64, radius: f64 },
     /// A NaN/infinite input, or the state stopped being finite.
     NonFinite(String),
@@ -465,7 +465,7 @@ impl fmt::Display for PlantError {
             ),
             PlantError::RewindCoreReached { time_hint, radius } => write!(
                 f,
-                "rewind roll turned back past its core: R_r = {radius} m < R_core ({time_hint} s into the step)"
+                "rewind roll turned back more than one turn past its core: R_r0 + h theta_r/2pi = {radius} m < R_core - h ({time_hint} s into the step)"
             ),
             PlantError::NonFinite(s) => write!(f, "non-finite value: {s}"),
             PlantError::InvalidArgument(s) => write!(f, "invalid argument: {s}"),
@@ -551,6 +551,15 @@ impl Plant {
     /// Rewind radius of a state, (30). Constant `R_r0` without web.
     #[inline]
     pub fn radius_r_of(&self, s: &PlantState) -> f64 {
+        self.rewind_spiral_radius(s).max(self.params.R_core)
+    }
+
+    /// (30) without the core floor. The rewind may turn back by up to one turn past its core
+    /// (the web's leader unwrapping from the core, radius held at `R_core`): a master that feeds
+    /// 0 V for its first step (fmpy.ssp starts every connection at 0) must not end the run.
+    /// A further backward turn is the `RewindCoreReached` error.
+    #[inline(always)]
+    fn rewind_spiral_radius(&self, s: &PlantState) -> f64 {
         if self.params.web_attached {
             self.params.R_r0 + self.params.h * s.theta_r / (2.0 * PI)
         } else {
@@ -606,8 +615,9 @@ impl Plant {
         if R_u.is_nan() || R_u <= self.params.R_core {
             return Err(PlantError::UnwindCoreReached { time_hint: 0.0, radius: R_u });
         }
-        if R_r.is_nan() || R_r < self.params.R_core {
-            return Err(PlantError::RewindCoreReached { time_hint: 0.0, radius: R_r });
+        let spiral = self.rewind_spiral_radius(s);
+        if R_r.is_nan() || spiral.is_nan() || spiral < self.params.R_core - self.params.h {
+            return Err(PlantError::RewindCoreReached { time_hint: 0.0, radius: spiral });
         }
         Ok((R_u, R_r))
     }

@@ -364,6 +364,23 @@ fn unwinding_past_the_core_is_an_error() {
 }
 
 #[test]
+fn rewind_may_turn_back_one_turn_at_its_core_but_not_more() {
+    // Zero voltages with the default web: the tension pulls the bare rewind core backwards.
+    // Less than one reversed turn holds R_r = R_core (a master's 0 V first step survives) ...
+    let p = defaults();
+    let mut plant = Plant::new(p.clone()).unwrap();
+    plant.advance(0.0, 0.0, 1e-3).unwrap();
+    assert!(plant.state.theta_r < 0.0 && plant.state.theta_r > -2.0 * PI);
+    assert_eq!(plant.radius_r(), p.R_core);
+    // ... a rewind already more than one turn back is the core error, never a radius below the core.
+    let mut plant = Plant::new(p.clone()).unwrap();
+    plant.state.theta_r = -2.0 * PI * 1.001;
+    let err = plant.advance(0.0, 0.0, 1e-3).unwrap_err();
+    assert!(matches!(err, PlantError::RewindCoreReached { .. }), "{err}");
+    assert!(err.to_string().contains("core"));
+}
+
+#[test]
 fn bad_inputs_and_steps_are_errors() {
     let mut plant = Plant::new(defaults()).unwrap();
     let s0 = plant.state;
