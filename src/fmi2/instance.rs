@@ -88,6 +88,22 @@ pub struct Snapshot<M: Model> {
     pub outputs_stale: bool,
 }
 
+impl<M: Model> Snapshot<M> {
+    /// The data of a freshly instantiated (or reset) instance: start values, default start time.
+    fn fresh() -> Self {
+        let info = M::info();
+        Snapshot {
+            phase: Phase::Instantiated,
+            time: info.default_start,
+            start_time: info.default_start,
+            stop_time: None,
+            values: Values::from_table(M::variables()),
+            model: None,
+            outputs_stale: true,
+        }
+    }
+}
+
 const INSTANCE_MAGIC: u64 = 0x5745_4254_454e_5331; // "WEBTENS1"
 const STATE_MAGIC: &[u8; 8] = b"WEBTFMU\x01";
 
@@ -122,15 +138,7 @@ impl<M: Model> Instance<M> {
         Ok(Instance {
             magic: INSTANCE_MAGIC,
             logger,
-            data: Snapshot {
-                phase: Phase::Instantiated,
-                time: info.default_start,
-                start_time: info.default_start,
-                stop_time: None,
-                values: Values::from_table(M::variables()),
-                model: None,
-                outputs_stale: true,
-            },
+            data: Snapshot::fresh(),
             saved: Vec::new(),
             events: Vec::new(),
             guid: own,
@@ -259,16 +267,7 @@ impl<M: Model> Instance<M> {
         ) {
             return s;
         }
-        let info = M::info();
-        self.data = Snapshot {
-            phase: Phase::Instantiated,
-            time: info.default_start,
-            start_time: info.default_start,
-            stop_time: None,
-            values: Values::from_table(M::variables()),
-            model: None,
-            outputs_stale: true,
-        };
+        self.data = Snapshot::fresh();
         Status::Ok
     }
 
