@@ -41,11 +41,11 @@ fn loop_text(out: &mut String, title: &str, l: &LoopReport, kp_unit: &str, ki_un
     );
     let _ = writeln!(out, "K_p = {:.6} {kp_unit}   K_i = {:.6} {ki_unit}", l.pi.K_p, l.pi.K_i);
     let m = &l.margins;
+    let gm_at = if m.w_pc.is_finite() { format!("at {:.3} rad/s", m.w_pc) } else { "no −180° crossing".to_owned() };
     let _ = writeln!(
         out,
-        "margins: GM = {} (at {:.3} rad/s), PM = {:.3}° (at {:.4} rad/s), stability margin min|1+L| = {:.4} (at {:.3} rad/s)",
+        "margins: GM = {} ({gm_at}), PM = {:.3}° (at {:.4} rad/s), stability margin min|1+L| = {:.4} (at {:.3} rad/s)",
         db(m.gm),
-        m.w_pc,
         m.pm_deg,
         m.w_gc,
         m.sm,
