@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="WebPlant" guid="{a7d06717-c3c8-e9ad-41f2-c5bc72248c4b}" description="Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="WebPlant" guid="{9b2978df-4f98-d1b4-f3fe-3cc8962aa035}" description="Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="WebPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
@@ -150,15 +150,15 @@
       <Unknown index="11" dependencies="" dependenciesKind=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="3"/>
-      <Unknown index="4"/>
-      <Unknown index="5"/>
-      <Unknown index="6"/>
-      <Unknown index="7"/>
-      <Unknown index="8"/>
-      <Unknown index="9"/>
-      <Unknown index="10"/>
-      <Unknown index="11"/>
+      <Unknown index="3" dependencies="" dependenciesKind=""/>
+      <Unknown index="4" dependencies="" dependenciesKind=""/>
+      <Unknown index="5" dependencies="" dependenciesKind=""/>
+      <Unknown index="6" dependencies="" dependenciesKind=""/>
+      <Unknown index="7" dependencies="12 37" dependenciesKind="dependent dependent"/>
+      <Unknown index="8" dependencies="" dependenciesKind=""/>
+      <Unknown index="9" dependencies="" dependenciesKind=""/>
+      <Unknown index="10" dependencies="15" dependenciesKind="dependent"/>
+      <Unknown index="11" dependencies="16 17" dependenciesKind="dependent dependent"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

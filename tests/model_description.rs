@@ -79,6 +79,27 @@ fn plant_outputs_have_no_direct_feedthrough_and_controller_outputs_do() {
 }
 
 #[test]
+fn plant_initial_unknowns_depend_only_on_the_parameters_that_set_them() {
+    let xml = model_description_of("WebPlant").unwrap();
+    let init = xml.split("<InitialUnknowns>").nth(1).unwrap().split("</InitialUnknowns>").next().unwrap();
+    let idx = |name: &str| WebPlant::variables().iter().position(|v| v.name == name).unwrap() + 1;
+    // tension(0) = tension_0 (0 without web): on tension_0 and web_attached, on no input
+    assert!(init.contains(&format!(
+        r#"<Unknown index="{}" dependencies="{} {}""#,
+        idx("tension"),
+        idx("tension_0"),
+        idx("web_attached")
+    )));
+    assert!(init.contains(&format!(r#"<Unknown index="{}" dependencies="""#, idx("omega_u"))));
+    for input in ["u_u", "u_r"] {
+        let i = idx(input).to_string();
+        for dep in init.split("dependencies=\"").skip(1).map(|d| d.split('"').next().unwrap()) {
+            assert!(!dep.split(' ').any(|x| x == i), "an initial unknown depends on input {input}");
+        }
+    }
+}
+
+#[test]
 fn tension_carries_kgf_as_display_unit() {
     let xml = model_description_of("WebPlant").unwrap();
     assert!(xml.contains(r#"<DisplayUnit name="kgf" factor="0.10197162129779283"/>"#));

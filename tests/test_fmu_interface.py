@@ -33,7 +33,7 @@ T_REF = 0.5 * G0
 class Host:
     """One FMU instance with a logger that records (status, category, message)."""
 
-    def __init__(self, path, name="inst", guid=None, logging_on=False):
+    def __init__(self, path, name="inst", guid=None, logging_on=False, instantiate=True):
         self.md = read_model_description(path)
         self.dir = extract(path)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
@@ -52,7 +52,8 @@ class Host:
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName=name,
         )
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
+        if instantiate:
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=logging_on)
 
     def close(self):
         self.fmu.freeInstance()
@@ -213,6 +214,27 @@ def test_bad_steps(plant):
     plant.fmu.doStep(0.0, 1e-3)  # still usable
 
 
+def test_huge_steps_are_refused_at_once_instead_of_hanging_the_host(plant, ctrl):
+    plant.init()
+    plant.expect_error(plant.fmu.doStep, 0.0, 1e6, words=("sub-steps", "split the step"))
+    plant.fmu.doStep(0.0, 1e-3)  # refused steps leave the instance usable
+    ctrl.init(inputs=REST)
+    ctrl.expect_error(ctrl.fmu.doStep, 0.0, 1e6, words=("samples", "split the step"))
+
+
+def test_controller_refuses_steps_off_its_sample_grid(ctrl):
+    ctrl.init(inputs=REST)
+    ctrl.expect_error(ctrl.fmu.doStep, 0.0, 1.5e-3, words=("not a whole multiple of sample_period",))
+    ctrl.expect_error(ctrl.fmu.doStep, 0.0, 0.3e-3, words=("sample_period",))
+    ctrl.fmu.doStep(0.0, 2e-3)  # whole multiples are fine, and the instance is unchanged
+    ctrl.fmu.doStep(2e-3, 1e-3)
+
+
+def test_status_queries_follow_the_state_machine(plant):
+    out = c_double()
+    plant.expect_error(plant.fmu.fmi2GetRealStatus, plant.fmu.component, 2, byref(out), words=("Instantiated",))
+
+
 def test_stop_time_is_enforced(plant):
     plant.fmu.setupExperiment(startTime=0.0, stopTime=0.01)
     plant.fmu.enterInitializationMode()
@@ -222,8 +244,11 @@ def test_stop_time_is_enforced(plant):
 
 
 def test_wrong_guid_gives_null_with_a_log_line(plant_fmu):
+    h = Host(plant_fmu, guid="{00000000-0000-0000-0000-000000000000}", instantiate=False)
     with pytest.raises(Exception, match="Failed to instantiate"):
-        Host(plant_fmu, guid="{00000000-0000-0000-0000-000000000000}")
+        h.fmu.instantiate(callbacks=h.callbacks)
+    assert any("GUID {00000000-0000-0000-0000-000000000000} does not match" in m for m in h.errors()), h.log
+    shutil.rmtree(h.dir, ignore_errors=True)
 
 
 def test_wrong_fmu_type_gives_null(plant_fmu):
@@ -286,6 +311,26 @@ def test_corrupt_serialized_state_is_rejected(plant):
     bogus = fmi2FMUstate(12345)
     plant.expect_error(plant.fmu.setFMUstate, bogus, words=("not a state of this instance",))
     plant.fmu.freeFMUstate(s)
+
+
+def test_tampered_state_with_a_valid_checksum_is_not_trusted(ctrl):
+    """A buffer whose checksum was recomputed after setting sample_period to 0 (which would make
+    doStep loop forever) is rejected by the model's own validation."""
+    import struct
+    import zlib
+
+    ctrl.init(inputs=REST)
+    ctrl.fmu.doStep(0.0, 0.01)
+    data = bytes(ctrl.fmu.serializeFMUstate(ctrl.fmu.getFMUstate()))
+    gl = struct.unpack_from("<I", data, 8)[0]
+    head = 8 + 4 + gl
+    n = struct.unpack_from("<Q", data, head)[0]
+    payload = data[head + 12 :]
+    assert len(payload) == n
+    tampered = payload.replace(struct.pack("<d", 1e-3), struct.pack("<d", 0.0))
+    assert tampered != payload
+    forged = data[:head] + struct.pack("<QI", len(tampered), zlib.crc32(tampered)) + tampered
+    ctrl.expect_error(ctrl.fmu.deSerializeFMUstate, forged, words=("sample_period",))
 
 
 def test_state_of_the_other_fmu_is_rejected(plant_fmu, controller_fmu):

@@ -282,7 +282,13 @@ impl ControllerParams {
             p.R_u0 > p.R_core,
             &format!("> R_core = {} m", p.R_core),
         );
-        require(&mut e, "R_r0", p.R_r0, p.R_r0 > 0.0, "> 0 m");
+        require(
+            &mut e,
+            "R_r0",
+            p.R_r0,
+            p.R_r0 >= p.R_core,
+            &format!(">= R_core = {} m", p.R_core),
+        );
         require(&mut e, "h", p.h, p.h >= 0.0, ">= 0 m");
         require(&mut e, "J_fix_u", p.J_fix_u, p.J_fix_u > 0.0, "> 0 kg m^2");
         require(&mut e, "rho", p.rho, p.rho >= 0.0, ">= 0 kg/m^3");

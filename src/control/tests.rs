@@ -842,7 +842,7 @@ fn validate_names_parameter_and_bound() {
         (|p| p.C_hat = f64::NAN, "C_hat"),
         (|p| p.R_core = 0.0, "R_core = 0 must be > 0"),
         (|p| p.R_u0 = 0.01, "R_u0 = 0.01 must be > R_core = 0.0125"),
-        (|p| p.R_r0 = 0.0, "R_r0 = 0 must be > 0"),
+        (|p| p.R_r0 = 0.0, "R_r0 = 0 must be >= R_core = 0.0125 m"),
         (|p| p.h = -1e-6, "h = -0.000001 must be >= 0"),
         (|p| p.J_fix_u = 0.0, "J_fix_u = 0 must be > 0"),
         (|p| p.rho = -1.0, "rho = -1 must be >= 0"),

@@ -424,6 +424,9 @@ pub unsafe fn do_step<M: Model>(c: sys::fmi2Component, t: f64, h: f64, _no_prior
 pub unsafe fn get_real_status<M: Model>(c: sys::fmi2Component, kind: sys::fmi2StatusKind, value: *mut f64) -> sys::fmi2Status {
     unsafe {
         with::<M>(c, "fmi2GetRealStatus", |i| {
+            if let Err(s) = i.require("fmi2GetRealStatus", &[Phase::StepComplete, Phase::Terminated, Phase::Error]) {
+                return s;
+            }
             if value.is_null() {
                 return i.error("fmi2GetRealStatus: value is NULL");
             }
@@ -442,6 +445,9 @@ pub unsafe fn get_real_status<M: Model>(c: sys::fmi2Component, kind: sys::fmi2St
 pub unsafe fn get_boolean_status<M: Model>(c: sys::fmi2Component, kind: sys::fmi2StatusKind, value: *mut sys::fmi2Boolean) -> sys::fmi2Status {
     unsafe {
         with::<M>(c, "fmi2GetBooleanStatus", |i| {
+            if let Err(s) = i.require("fmi2GetBooleanStatus", &[Phase::StepComplete, Phase::Terminated, Phase::Error]) {
+                return s;
+            }
             if value.is_null() {
                 return i.error("fmi2GetBooleanStatus: value is NULL");
             }

@@ -371,15 +371,15 @@ impl<M: Model> Instance<M> {
                 if !x.is_finite() {
                     return self.error(format!("{func}: \"{}\" = {x} is not a finite number", v.name));
                 }
-                let unit = v.unit.unwrap_or("");
+                let unit = v.unit.map(|u| format!(" {u}")).unwrap_or_default();
                 if let Some(min) = v.min {
                     if x < min {
-                        return self.error(format!("{func}: \"{}\" = {x} {unit} is below its minimum {min} {unit}", v.name));
+                        return self.error(format!("{func}: \"{}\" = {x}{unit} is below its minimum {min}{unit}", v.name));
                     }
                 }
                 if let Some(max) = v.max {
                     if x > max {
-                        return self.error(format!("{func}: \"{}\" = {x} {unit} is above its maximum {max} {unit}", v.name));
+                        return self.error(format!("{func}: \"{}\" = {x}{unit} is above its maximum {max}{unit}", v.name));
                     }
                 }
             }
@@ -412,6 +412,9 @@ impl<M: Model> Instance<M> {
         let Some(model) = d.model.as_mut() else {
             return self.error("fmi2DoStep: the model was not initialized");
         };
+        if let Err(e) = model.check_step(&d.values, t, h) {
+            return self.error(format!("fmi2DoStep from t = {t} s by {h} s: {e}"));
+        }
         self.events.clear();
         let r = model.do_step(&d.values, t, h, &mut self.events);
         for e in &self.events {
@@ -538,8 +541,26 @@ impl<M: Model> Instance<M> {
         if !s.values.matches(Self::vars()) {
             return Err("the state's variables do not match this model".into());
         }
-        if !s.time.is_finite() || !s.start_time.is_finite() {
+        if !s.time.is_finite() || !s.start_time.is_finite() || s.stop_time.is_some_and(|t| !t.is_finite()) {
             return Err("the state's time is not finite".into());
+        }
+        for (v, d) in s.values.0.iter().zip(Self::vars()) {
+            let x = match v {
+                Value::Real(x) => *x,
+                Value::Integer(i) => *i as f64,
+                _ => continue,
+            };
+            if !x.is_finite() || d.min.is_some_and(|m| x < m) || d.max.is_some_and(|m| x > m) {
+                return Err(format!("the state's value of \"{}\" = {x} is not finite or out of its bounds", d.name));
+            }
+        }
+        match (s.phase, &s.model) {
+            (Phase::Fatal, _) => return Err("the state is of an instance in state Fatal".into()),
+            (Phase::StepComplete | Phase::Terminated, None) => {
+                return Err(format!("the state says {} but holds no initialized model", s.phase.name()))
+            }
+            (_, Some(m)) => m.check_restored(&s.values).map_err(|e| format!("the state's model is invalid: {e}"))?,
+            _ => {}
         }
         Ok(s)
     }

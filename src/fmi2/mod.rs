@@ -66,6 +66,19 @@ pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// the inputs currently in `values`, at communication point `time`.
     fn outputs(&self, values: &mut Values, time: f64) -> Result<(), String>;
 
+    /// Checks a step before it is taken: a step the model refuses (misaligned with its sample
+    /// grid, too much work for one call) is an `fmi2Error` that leaves the instance unchanged.
+    fn check_step(&self, _values: &Values, _time: f64, _h: f64) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Checks a model decoded from a serialized FMU state (`fmi2DeSerializeFMUstate`) against
+    /// the values it came with: its parameters must be valid and be the ones in `values`, its
+    /// state finite. A buffer is never trusted beyond what this accepts.
+    fn check_restored(&self, _values: &Values) -> Result<(), String> {
+        Ok(())
+    }
+
     /// Advances from `time` to `time + h` with the inputs in `values` held.
     /// Messages for the `logEvents` category can be pushed to `events`.
     fn do_step(&mut self, values: &Values, time: f64, h: f64, events: &mut Vec<String>) -> Result<(), String>;

@@ -204,8 +204,8 @@ fn write_xml(info: &ModelInfo, vars: &[VarDef], guid: &str) -> Result<String, St
         let _ = writeln!(w, "    </Outputs>");
     }
     // InitialUnknowns: outputs with initial="approx"/"calculated" and calculated parameters,
-    // ascending index. No dependency list is given: during initialization they may depend on
-    // every parameter and input (FMI 2.0 §2.2.8, the absent attribute means "all").
+    // ascending index, with the knowns each depends on where the table says; without a list
+    // the attribute is absent, which FMI 2.0 §2.2.8 reads as "depends on all knowns".
     let initial: Vec<usize> = (0..vars.len())
         .filter(|&i| {
             let v = &vars[i];
@@ -216,7 +216,22 @@ fn write_xml(info: &ModelInfo, vars: &[VarDef], guid: &str) -> Result<String, St
     if !initial.is_empty() {
         let _ = writeln!(w, "    <InitialUnknowns>");
         for i in initial {
-            let _ = writeln!(w, r#"      <Unknown index="{}"/>"#, i + 1);
+            match vars[i].init_depends {
+                None => {
+                    let _ = writeln!(w, r#"      <Unknown index="{}"/>"#, i + 1);
+                }
+                Some(deps) => {
+                    let idx: Vec<String> = deps.iter().map(|d| (d + 1).to_string()).collect();
+                    let kinds: Vec<&str> = deps.iter().map(|_| "dependent").collect();
+                    let _ = writeln!(
+                        w,
+                        r#"      <Unknown index="{}" dependencies="{}" dependenciesKind="{}"/>"#,
+                        i + 1,
+                        idx.join(" "),
+                        kinds.join(" ")
+                    );
+                }
+            }
         }
         let _ = writeln!(w, "    </InitialUnknowns>");
     }

@@ -116,6 +116,9 @@ pub struct VarDef {
     /// For outputs: the value references of the inputs this output depends on directly
     /// (ModelStructure/Outputs). Empty: depends on no input.
     pub depends_on: &'static [usize],
+    /// For outputs: the value references (inputs and exact parameters) their *initial* value
+    /// depends on (ModelStructure/InitialUnknowns). `None`: on all of them.
+    pub init_depends: Option<&'static [usize]>,
 }
 
 impl VarDef {
@@ -133,6 +136,7 @@ impl VarDef {
             max: None,
             description,
             depends_on: &[],
+            init_depends: None,
         }
     }
 
@@ -206,6 +210,12 @@ impl VarDef {
 
     pub const fn depends(mut self, inputs: &'static [usize]) -> VarDef {
         self.depends_on = inputs;
+        self
+    }
+
+    /// The knowns (inputs, exact parameters) the output's initial value depends on.
+    pub const fn init_depends(mut self, knowns: &'static [usize]) -> VarDef {
+        self.init_depends = Some(knowns);
         self
     }
 

@@ -6,7 +6,8 @@
 //!   state and the inputs set at that point (direct feedthrough, declared in ModelStructure);
 //!   between sample instants they hold the values of the last sample;
 //! * `fmi2DoStep(t, h)` processes every sample instant in `[t, t + h)` with the inputs held,
-//!   so one step of `n T_s` equals `n` steps of `T_s` bit for bit.
+//!   so one step of `n T_s` equals `n` steps of `T_s` bit for bit; a step that does not start
+//!   and end on sample instants is refused with `fmi2Error` (the instance stays usable).
 //!
 //! The speed profile's time is the time since the start of the experiment.
 
@@ -135,6 +136,9 @@ static INFO: ModelInfo = ModelInfo {
 /// Relative tolerance (of T_s) for deciding that a communication point is a sample instant.
 const SAMPLE_RTOL: f64 = 1e-6;
 
+/// Most sample instants one doStep processes (≈ 1 s of work), so no single call can hang a host.
+const MAX_SAMPLES_PER_CALL: f64 = 1e7;
+
 /// The TensionController FMU model.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct TensionController {
@@ -175,6 +179,8 @@ impl Model for TensionController {
 
     fn outputs(&self, v: &mut Values, time: f64) -> Result<(), String> {
         let ts = self.ctrl.params.sample_period;
+        // Steps are refused unless they end on sample instants, so `time` is one; `held` serves
+        // a restored state whose time lies between instants.
         let y = if (time - self.t_of(self.next_k)).abs() <= SAMPLE_RTOL * ts {
             Self::pack(&self.ctrl.outputs(self.next_k, &inputs_from(v)))
         } else {
@@ -182,6 +188,36 @@ impl Model for TensionController {
         };
         for (vr, x) in [V::u_u, V::u_r, V::tension_est, V::R_u_est, V::R_r_est, V::v_ref, V::J_u_est].into_iter().zip(y) {
             v.set_real(vr, x);
+        }
+        Ok(())
+    }
+
+    /// A step must start and end on sample instants (INTERFACE.md: communication steps are
+    /// multiples of `sample_period`) and cover at most `MAX_SAMPLES_PER_CALL` samples.
+    fn check_step(&self, _v: &Values, t: f64, h: f64) -> Result<(), String> {
+        let ts = self.ctrl.params.sample_period;
+        let n = (h / ts).round();
+        let on_grid = |x: f64, k: f64| (x - (self.start_time + k * ts)).abs() <= SAMPLE_RTOL * ts;
+        let k0 = self.next_k as f64;
+        if !on_grid(t, k0) || n < 1.0 || !on_grid(t + h, k0 + n) {
+            return Err(format!(
+                "communicationStepSize = {h} s is not a whole multiple of sample_period = {ts} s \
+                 (steps must start and end on the controller's sample instants)"
+            ));
+        }
+        if n > MAX_SAMPLES_PER_CALL {
+            return Err(format!("a step of {h} s is {n:.3e} samples of {ts} s; at most {MAX_SAMPLES_PER_CALL:.0e} per call, so split the step"));
+        }
+        Ok(())
+    }
+
+    fn check_restored(&self, v: &Values) -> Result<(), String> {
+        if params_from(v)? != self.ctrl.params {
+            return Err("its controller parameters differ from its variables".into());
+        }
+        self.ctrl.params.validate()?;
+        if !self.start_time.is_finite() || self.held.iter().any(|x| !x.is_finite()) {
+            return Err("its sample bookkeeping is not finite".into());
         }
         Ok(())
     }

@@ -30,15 +30,19 @@ var_table!(VARS, V {
     // the empty rewind core backwards, which is an error).
     u_u = VarDef::real_input("u_u", "V", RU0 * 0.5 / 0.01, C, "Unwind drive voltage (torque command; positive brakes the web)"),
     u_r = VarDef::real_input("u_r", "V", RCORE * 0.5 / 0.01, C, "Rewind drive voltage (positive winds the web on)"),
-    omega_u = VarDef::real_output("omega_u", "rad/s", C, "Unwind roll speed (encoder)"),
-    omega_r = VarDef::real_output("omega_r", "rad/s", C, "Rewind roll speed (encoder)"),
-    theta_u = VarDef::real_output("theta_u", "rad", C, "Unwind roll angle since start (encoder)"),
-    theta_r = VarDef::real_output("theta_r", "rad", C, "Rewind roll angle since start (encoder)"),
-    tension = VarDef::real_output("tension", "N", C, "Web tension at the load cell").display("kgf").min(0.0),
-    v_u = VarDef::real_output("v_u", "m/s", C, "Surface speed of the unwind roll"),
-    v_r = VarDef::real_output("v_r", "m/s", C, "Surface speed of the rewind roll"),
-    R_u = VarDef::real_output("R_u", "m", C, "True unwind roll radius"),
-    R_r = VarDef::real_output("R_r", "m", C, "True rewind roll radius"),
+    // Initially the rolls are at rest at angle 0: speeds and angles depend on nothing.
+    omega_u = VarDef::real_output("omega_u", "rad/s", C, "Unwind roll speed (encoder)").init_depends(&[]),
+    omega_r = VarDef::real_output("omega_r", "rad/s", C, "Rewind roll speed (encoder)").init_depends(&[]),
+    theta_u = VarDef::real_output("theta_u", "rad", C, "Unwind roll angle since start (encoder)").init_depends(&[]),
+    theta_r = VarDef::real_output("theta_r", "rad", C, "Rewind roll angle since start (encoder)").init_depends(&[]),
+    tension = VarDef::real_output("tension", "N", C, "Web tension at the load cell")
+        .display("kgf")
+        .min(0.0)
+        .init_depends(&[V::tension_0 as usize, V::web_attached as usize]),
+    v_u = VarDef::real_output("v_u", "m/s", C, "Surface speed of the unwind roll").init_depends(&[]),
+    v_r = VarDef::real_output("v_r", "m/s", C, "Surface speed of the rewind roll").init_depends(&[]),
+    R_u = VarDef::real_output("R_u", "m", C, "True unwind roll radius").init_depends(&[V::R_u0 as usize]),
+    R_r = VarDef::real_output("R_r", "m", C, "True rewind roll radius").init_depends(&[V::R_r0 as usize, V::R_core as usize]),
     tension_0 = VarDef::real_param("tension_0", "N", 0.5 * G0, "Initial web tension, rolls at rest").display("kgf").min(0.0),
     L = VarDef::real_param("L", "m", L0, "Total free web length between the rolls").min(0.0),
     K = VarDef::real_param("K", "N/m", K0, "Web spring constant (K L = E A)").min(0.0),
@@ -140,6 +144,19 @@ impl Model for WebPlant {
         v.set_real(V::R_u, o.R_u);
         v.set_real(V::R_r, o.R_r);
         Ok(())
+    }
+
+    fn check_step(&self, _v: &Values, _time: f64, h: f64) -> Result<(), String> {
+        self.plant.substeps(h).map(|_| ()).map_err(|e| e.to_string())
+    }
+
+    fn check_restored(&self, v: &Values) -> Result<(), String> {
+        if params_from(v) != self.plant.params {
+            return Err("its plant parameters differ from its variables".into());
+        }
+        self.plant.params.validate()?;
+        // the RHS rejects non-finite states and radii past the cores
+        self.plant.derivatives(&self.plant.state, 0.0, 0.0).map(|_| ()).map_err(|e| e.to_string())
     }
 
     fn do_step(&mut self, v: &Values, time: f64, h: f64, events: &mut Vec<String>) -> Result<(), String> {

@@ -119,6 +119,9 @@ pub struct PlantParams {
 /// afterwards must call [`PlantParams::validate`] itself.
 pub const MAX_STEP_DEFAULT: f64 = 2.5e-4;
 
+/// Most RK4 sub-steps one `advance` does (≈ 1 s of work), so that no single call can hang a host.
+pub const MAX_SUBSTEPS_PER_CALL: f64 = 1e7;
+
 impl Default for PlantParams {
     fn default() -> Self {
         let L = 0.3;
@@ -704,6 +707,24 @@ impl Plant {
         Ok([dt, dwu, dwr, s.omega_u, s.omega_r, dlc])
     }
 
+    /// Number of equal RK4 sub-steps `advance(.., h)` takes (at most `max_step`, and `tau_lc`
+    /// with a load-cell lag), or an error past [`MAX_SUBSTEPS_PER_CALL`].
+    pub fn substeps(&self, h: f64) -> Result<u64, PlantError> {
+        let p = &self.params;
+        let mut hmax = p.max_step;
+        if p.tau_lc > 0.0 && p.tau_lc < hmax {
+            hmax = p.tau_lc;
+        }
+        let n = (h / hmax * (1.0 - 1e-9)).ceil().max(1.0);
+        if n.is_nan() || n > MAX_SUBSTEPS_PER_CALL {
+            return Err(PlantError::InvalidArgument(format!(
+                "step size h = {h} s needs {n:.3e} sub-steps of max_step = {hmax} s; at most {MAX_SUBSTEPS_PER_CALL:.0e} per call \
+                 (about a second of work), so split the step"
+            )));
+        }
+        Ok(n as u64)
+    }
+
     /// Advance by `h` [s] with the inputs held, in `n = ceil(h / max_step)`
     /// equal RK4 sub-steps (a ratio within 1e-9 of an integer counts as that
     /// integer, so 1 ms / 0.25 ms gives exactly 4 sub-steps; with
@@ -732,19 +753,7 @@ impl Plant {
         if !self.state.is_finite() {
             return Err(PlantError::NonFinite(format!("state {:?}", self.state)));
         }
-        let p = &self.params;
-        let mut hmax = p.max_step;
-        if p.tau_lc > 0.0 && p.tau_lc < hmax {
-            hmax = p.tau_lc;
-        }
-        let ratio = h / hmax;
-        let n = (ratio * (1.0 - 1e-9)).ceil().max(1.0);
-        if n > 4.0e9 {
-            return Err(PlantError::InvalidArgument(format!(
-                "step size h = {h} s needs {n:.3e} sub-steps of max_step = {hmax} s (limit 4e9)"
-            )));
-        }
-        let n = n as u64;
+        let n = self.substeps(h)?;
         let dt = h / n as f64;
         let mut s = self.state;
         for i in 0..n {

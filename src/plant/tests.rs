@@ -524,15 +524,5 @@ fn report_convergence_table() {
         let b = startup_lc(PlantParams { max_step: h / 2.0, ..pe.clone() }, 10.0).0;
         println!("e_u = 1 mm, max_step {h:.3e}: vs half {:.3e}", max_rel_diff(&a, &b, p.tension_0));
     }
-    let mut plant = Plant::new(p.clone()).unwrap();
-    plant.state.omega_u = 100.0;
-    plant.state.omega_r = 280.0;
-    let n = 200_000;
-    let t = std::time::Instant::now();
-    for _ in 0..n {
-        plant.state.theta_u = 0.0;
-        plant.state.theta_r = 0.0;
-        plant.advance(1.0, 2.0, 1e-3).unwrap();
-    }
-    println!("advance(1 ms): {:.1} ns", t.elapsed().as_nanos() as f64 / n as f64);
+    // (the cost of advance() is measured by `cargo bench --bench dostep`, not here)
 }
