@@ -85,6 +85,26 @@ fn used_units(vars: &[VarDef]) -> Result<Vec<&'static (&'static str, [i32; 5])>,
     Ok(UNITS.iter().filter(|(n, _)| vars.iter().any(|v| v.unit == Some(*n))).collect())
 }
 
+/// One `<Unknown>` of ModelStructure (0-based `i`); `deps` None leaves `dependencies` out.
+fn unknown(w: &mut String, i: usize, deps: Option<&[usize]>) {
+    match deps {
+        None => {
+            let _ = writeln!(w, r#"      <Unknown index="{}"/>"#, i + 1);
+        }
+        Some(deps) => {
+            let idx: Vec<String> = deps.iter().map(|d| (d + 1).to_string()).collect();
+            let kinds: Vec<&str> = deps.iter().map(|_| "dependent").collect();
+            let _ = writeln!(
+                w,
+                r#"      <Unknown index="{}" dependencies="{}" dependenciesKind="{}"/>"#,
+                i + 1,
+                idx.join(" "),
+                kinds.join(" ")
+            );
+        }
+    }
+}
+
 fn write_xml(info: &ModelInfo, vars: &[VarDef], guid: &str) -> Result<String, String> {
     let mut x = String::with_capacity(16 * 1024);
     let w = &mut x;
@@ -191,15 +211,7 @@ fn write_xml(info: &ModelInfo, vars: &[VarDef], guid: &str) -> Result<String, St
     if !outputs.is_empty() {
         let _ = writeln!(w, "    <Outputs>");
         for &i in &outputs {
-            let deps: Vec<String> = vars[i].depends_on.iter().map(|d| (d + 1).to_string()).collect();
-            let kinds: Vec<&str> = vars[i].depends_on.iter().map(|_| "dependent").collect();
-            let _ = writeln!(
-                w,
-                r#"      <Unknown index="{}" dependencies="{}" dependenciesKind="{}"/>"#,
-                i + 1,
-                deps.join(" "),
-                kinds.join(" ")
-            );
+            unknown(w, i, Some(vars[i].depends_on));
         }
         let _ = writeln!(w, "    </Outputs>");
     }
@@ -216,22 +228,7 @@ fn write_xml(info: &ModelInfo, vars: &[VarDef], guid: &str) -> Result<String, St
     if !initial.is_empty() {
         let _ = writeln!(w, "    <InitialUnknowns>");
         for i in initial {
-            match vars[i].init_depends {
-                None => {
-                    let _ = writeln!(w, r#"      <Unknown index="{}"/>"#, i + 1);
-                }
-                Some(deps) => {
-                    let idx: Vec<String> = deps.iter().map(|d| (d + 1).to_string()).collect();
-                    let kinds: Vec<&str> = deps.iter().map(|_| "dependent").collect();
-                    let _ = writeln!(
-                        w,
-                        r#"      <Unknown index="{}" dependencies="{}" dependenciesKind="{}"/>"#,
-                        i + 1,
-                        idx.join(" "),
-                        kinds.join(" ")
-                    );
-                }
-            }
+            unknown(w, i, vars[i].init_depends);
         }
         let _ = writeln!(w, "    </InitialUnknowns>");
     }

@@ -241,25 +241,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn table_starts_are_the_controller_defaults() {
-        let from_table = params_from(&Values::from_table(VARS)).unwrap();
-        let d = ControllerParams::default();
-        let a = serde_json::to_value(&from_table).unwrap();
-        let b = serde_json::to_value(&d).unwrap();
-        for (k, va) in a.as_object().unwrap() {
-            let vb = &b[k];
-            match (va.as_f64(), vb.as_f64()) {
-                (Some(x), Some(y)) => assert!((x - y).abs() <= 1e-12 * y.abs().max(1e-300), "{k}: table {x} vs default {y}"),
-                _ => assert_eq!(va, vb, "{k}"),
-            }
-        }
-    }
-
-    #[test]
-    fn every_controller_parameter_is_in_the_table() {
-        let b = serde_json::to_value(ControllerParams::default()).unwrap();
-        for k in b.as_object().unwrap().keys() {
-            assert!(VARS.iter().any(|v| v.name == k), "ControllerParams::{k} has no FMU parameter");
-        }
+    fn table_starts_are_the_defaults_and_cover_every_parameter() {
+        crate::models::assert_table_is_default(VARS, &params_from(&Values::from_table(VARS)).unwrap(), &ControllerParams::default(), 1e-12);
     }
 }
