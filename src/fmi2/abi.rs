@@ -46,7 +46,7 @@ unsafe fn with<M: Model>(c: sys::fmi2Component, func: &str, f: impl FnOnce(&mut 
         inst.logger.log(Status::Fatal, Category::Fatal, &format!("{func}: the instance is in state Fatal; only fmi2FreeInstance is allowed"));
         return status(Status::Error);
     }
-    inst.trace(|| format!("{func}"));
+    inst.trace(|| func.to_string());
     match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
         Ok(s) => status(s),
         Err(p) => {

@@ -61,7 +61,7 @@ impl Logger {
     /// `loggingOn` and their category is enabled.
     pub fn log(&self, status: Status, cat: Category, msg: &str) {
         let always = matches!(cat, Category::Error | Category::Fatal | Category::Warning);
-        if !always && !(self.logging_on && self.enabled[cat.index()]) {
+        if !(always || self.logging_on && self.enabled[cat.index()]) {
             return;
         }
         let Some(cb) = self.callback else { return };
@@ -451,6 +451,18 @@ impl<M: Model> Instance<M> {
         self.saved.iter().position(|&q| q == p)
     }
 
+    /// The live snapshot behind the host's handle `p`, if `p` is one this instance handed out.
+    /// Only our own stored pointers are dereferenced, never the host's argument.
+    fn snapshot(&self, p: *mut Snapshot<M>) -> Option<&Snapshot<M>> {
+        // SAFETY: every pointer in `saved` is a live Box created by this instance.
+        self.owns(p).map(|i| unsafe { &*self.saved[i] })
+    }
+
+    fn snapshot_mut(&mut self, p: *mut Snapshot<M>) -> Option<&mut Snapshot<M>> {
+        // SAFETY: as above; `&mut self` makes the borrow exclusive.
+        self.owns(p).map(|i| unsafe { &mut *self.saved[i] })
+    }
+
     /// `fmi2GetFMUstate`: `current` is the host's `*FMUstate` (NULL: allocate a new state).
     pub fn get_state(&mut self, current: *mut Snapshot<M>) -> Result<*mut Snapshot<M>, Status> {
         self.require("fmi2GetFMUstate", &Self::STATE_PHASES)?;
@@ -459,8 +471,10 @@ impl<M: Model> Instance<M> {
             self.saved.push(p);
             Ok(p)
         } else if self.owns(current).is_some() {
-            // SAFETY: `current` is one of our live boxed snapshots (checked above).
-            unsafe { *current = self.data.clone() };
+            let data = self.data.clone();
+            if let Some(slot) = self.snapshot_mut(current) {
+                *slot = data;
+            }
             Ok(current)
         } else {
             Err(self.error("fmi2GetFMUstate: *FMUstate is neither NULL nor a state of this instance"))
@@ -471,12 +485,13 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.require("fmi2SetFMUstate", &Self::STATE_PHASES) {
             return s;
         }
-        if state.is_null() || self.owns(state).is_none() {
-            return self.error("fmi2SetFMUstate: FMUstate is not a state of this instance (NULL, freed, or from another instance)");
+        match self.snapshot(state).cloned() {
+            Some(s) => {
+                self.data = s;
+                Status::Ok
+            }
+            None => self.error("fmi2SetFMUstate: FMUstate is not a state of this instance (NULL, freed, or from another instance)"),
         }
-        // SAFETY: checked to be one of our live boxed snapshots.
-        self.data = unsafe { (*state).clone() };
-        Status::Ok
     }
 
     pub fn free_state(&mut self, state: *mut Snapshot<M>) -> Status {
@@ -485,9 +500,10 @@ impl<M: Model> Instance<M> {
         }
         match self.owns(state) {
             Some(i) => {
-                self.saved.swap_remove(i);
-                // SAFETY: created by Box::into_raw in get_state/deserialize, removed from `saved` once.
-                drop(unsafe { Box::from_raw(state) });
+                let p = self.saved.swap_remove(i);
+                // SAFETY: our own pointer, created by Box::into_raw in get_state/deserialize and
+                // removed from `saved` just now, so it is freed exactly once.
+                drop(unsafe { Box::from_raw(p) });
                 Status::Ok
             }
             None => self.error("fmi2FreeFMUstate: FMUstate is not a state of this instance"),
@@ -567,22 +583,20 @@ impl<M: Model> Instance<M> {
 
     pub fn serialized_size(&self, state: *mut Snapshot<M>) -> Result<usize, Status> {
         self.require("fmi2SerializedFMUstateSize", &Self::STATE_PHASES)?;
-        if state.is_null() || self.owns(state).is_none() {
+        let Some(snap) = self.snapshot(state) else {
             return Err(self.error("fmi2SerializedFMUstateSize: FMUstate is not a state of this instance"));
-        }
-        // SAFETY: checked live snapshot.
-        self.encode(unsafe { &*state }).map(|v| v.len()).map_err(|e| self.error(format!("fmi2SerializedFMUstateSize: {e}")))
+        };
+        self.encode(snap).map(|v| v.len()).map_err(|e| self.error(format!("fmi2SerializedFMUstateSize: {e}")))
     }
 
     pub fn serialize(&self, state: *mut Snapshot<M>, out: &mut [u8]) -> Status {
         if let Err(s) = self.require("fmi2SerializeFMUstate", &Self::STATE_PHASES) {
             return s;
         }
-        if state.is_null() || self.owns(state).is_none() {
+        let Some(snap) = self.snapshot(state) else {
             return self.error("fmi2SerializeFMUstate: FMUstate is not a state of this instance");
-        }
-        // SAFETY: checked live snapshot.
-        match self.encode(unsafe { &*state }) {
+        };
+        match self.encode(snap) {
             Ok(bytes) if bytes.len() == out.len() => {
                 out.copy_from_slice(&bytes);
                 Status::Ok
