@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="WebPlant" guid="{9b2978df-4f98-d1b4-f3fe-3cc8962aa035}" description="Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="WebPlant" guid="{117490dc-e626-959e-3030-f61e192392e0}" description="Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="WebPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
@@ -133,7 +133,13 @@
     <ScalarVariable name="tau_lc" valueReference="35" description="Load-cell first-order lag time constant (0: ideal load cell)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="web_attached" valueReference="36" description="false detaches the web: rolls run alone (friction identification)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="noise_lc" valueReference="36" description="Load-cell noise: standard deviation of white Gaussian noise added to tension, one draw per communication step (0: off)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N" min="0" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="noise_seed" valueReference="37" description="Seed of the load-cell noise (same seed, same noise)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="2147483647" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="web_attached" valueReference="38" description="false detaches the web: rolls run alone (friction identification)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
@@ -154,7 +160,7 @@
       <Unknown index="4" dependencies="" dependenciesKind=""/>
       <Unknown index="5" dependencies="" dependenciesKind=""/>
       <Unknown index="6" dependencies="" dependenciesKind=""/>
-      <Unknown index="7" dependencies="12 37" dependenciesKind="dependent dependent"/>
+      <Unknown index="7" dependencies="12 39" dependenciesKind="dependent dependent"/>
       <Unknown index="8" dependencies="" dependenciesKind=""/>
       <Unknown index="9" dependencies="" dependenciesKind=""/>
       <Unknown index="10" dependencies="15" dependenciesKind="dependent"/>

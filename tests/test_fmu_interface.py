@@ -148,6 +148,35 @@ def test_stuck_plant_is_a_steady_state_under_simulate_fmu(plant_fmu):
     assert np.all(res["omega_u"] == 0.0) and np.all(res["omega_r"] == 0.0)
 
 
+def _stuck_readings(plant_fmu, n, **params):
+    """Load-cell readings of a stuck plant (true tension constant 5 N), one per 1 ms step."""
+    t0 = 5.0
+    h = Host(plant_fmu)
+    try:
+        hold = {"u_u": (R_U0 * t0 - 0.5 * C) / K_U, "u_r": (R_R0 * t0 + 0.5 * C) / K_U}
+        ints = {k: v for k, v in params.items() if k == "noise_seed"}
+        reals = {k: v for k, v in params.items() if k != "noise_seed"}
+        h.init(reals={"tension_0": t0, **reals}, ints=ints, inputs=hold)
+        out = []
+        for k in range(n):
+            h.fmu.doStep(k * 1e-3, 1e-3)
+            out.append(h.get("tension")[0])
+        return np.array(out) - t0
+    finally:
+        h.close()
+
+
+def test_load_cell_noise_has_the_set_spread_and_is_reproducible(plant_fmu):
+    assert np.all(_stuck_readings(plant_fmu, 200) == 0.0)  # off by default
+    n, sd = 4000, 0.05
+    a = _stuck_readings(plant_fmu, n, noise_lc=sd, noise_seed=7)
+    assert np.std(a) == pytest.approx(sd, rel=0.05)
+    assert abs(np.mean(a)) < 4 * sd / math.sqrt(n)
+    assert abs(np.corrcoef(a[:-1], a[1:])[0, 1]) < 4 / math.sqrt(n)  # white: one draw per step
+    assert np.array_equal(a, _stuck_readings(plant_fmu, n, noise_lc=sd, noise_seed=7))
+    assert not np.array_equal(a, _stuck_readings(plant_fmu, n, noise_lc=sd, noise_seed=8))
+
+
 # ---- error paths ------------------------------------------------------------------------
 
 

@@ -68,6 +68,8 @@ var_table!(VARS, V {
     omega_eps = VarDef::real_param("omega_eps", "rad/s", 1e-4, "Karnopp stick window: |omega| below it counts as at rest").min(0.0),
     max_step = VarDef::real_param("max_step", "s", crate::plant::MAX_STEP_DEFAULT, "Largest internal RK4 sub-step").min(0.0),
     tau_lc = VarDef::real_param("tau_lc", "s", 0.0, "Load-cell first-order lag time constant (0: ideal load cell)").min(0.0),
+    noise_lc = VarDef::real_param("noise_lc", "N", 0.0, "Load-cell noise: standard deviation of white Gaussian noise added to tension, one draw per communication step (0: off)").min(0.0),
+    noise_seed = VarDef::int_param("noise_seed", 1, 0, i32::MAX, "Seed of the load-cell noise (same seed, same noise)"),
     web_attached = VarDef::bool_param("web_attached", true, "false detaches the web: rolls run alone (friction identification)"),
 });
 
@@ -117,6 +119,33 @@ static INFO: ModelInfo = ModelInfo {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct WebPlant {
     plant: Plant,
+    /// Load-cell noise: standard deviation, generator state, current sample [N].
+    noise_sd: f64,
+    rng: u64,
+    noise: f64,
+}
+
+/// splitmix64: a small, well-known generator; its whole state is one u64, so the noise is
+/// part of the FMU state (save/restore and serialization reproduce it).
+fn splitmix64(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A standard normal draw (Box-Muller) from two uniform draws in (0, 1].
+fn gaussian(state: &mut u64) -> f64 {
+    let u = |s: &mut u64| ((splitmix64(s) >> 11) as f64 + 1.0) / (1u64 << 53) as f64;
+    let (u1, u2) = (u(state), u(state));
+    (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
+}
+
+impl WebPlant {
+    fn draw_noise(&mut self) {
+        self.noise = if self.noise_sd > 0.0 { self.noise_sd * gaussian(&mut self.rng) } else { 0.0 };
+    }
 }
 
 impl Model for WebPlant {
@@ -129,7 +158,14 @@ impl Model for WebPlant {
     }
 
     fn setup(values: &Values, _start_time: f64) -> Result<Self, String> {
-        Ok(WebPlant { plant: Plant::new(params_from(values))? })
+        let mut m = WebPlant {
+            plant: Plant::new(params_from(values))?,
+            noise_sd: values.real(V::noise_lc),
+            rng: values.integer(V::noise_seed) as u64,
+            noise: 0.0,
+        };
+        m.draw_noise();
+        Ok(m)
     }
 
     fn outputs(&self, v: &mut Values, _time: f64) -> Result<(), String> {
@@ -138,7 +174,8 @@ impl Model for WebPlant {
         v.set_real(V::omega_r, o.omega_r);
         v.set_real(V::theta_u, o.theta_u);
         v.set_real(V::theta_r, o.theta_r);
-        v.set_real(V::tension, o.tension);
+        // A load cell reads no less than 0 even with noise.
+        v.set_real(V::tension, (o.tension + self.noise).max(0.0));
         v.set_real(V::v_u, o.v_u);
         v.set_real(V::v_r, o.v_r);
         v.set_real(V::R_u, o.R_u);
@@ -151,8 +188,11 @@ impl Model for WebPlant {
     }
 
     fn check_restored(&self, v: &Values) -> Result<(), String> {
-        if params_from(v) != self.plant.params {
+        if params_from(v) != self.plant.params || self.noise_sd != v.real(V::noise_lc) {
             return Err("its plant parameters differ from its variables".into());
+        }
+        if !self.noise.is_finite() {
+            return Err("its load-cell noise sample is not finite".into());
         }
         self.plant.params.validate()?;
         // the RHS rejects non-finite states and radii past the cores
@@ -163,6 +203,7 @@ impl Model for WebPlant {
         let before = self.plant.state;
         self.plant.advance(v.real(V::u_u), v.real(V::u_r), h).map_err(|e| e.to_string())?;
         let after = self.plant.state;
+        self.draw_noise();
         let t = time + h;
         for (roll, w0, w1) in [("unwind", before.omega_u, after.omega_u), ("rewind", before.omega_r, after.omega_r)] {
             if w0 == 0.0 && w1 != 0.0 {
