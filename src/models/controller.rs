@@ -4,7 +4,7 @@
 //! * sample instants are `t_k = t_start + k T_s`;
 //! * at a communication point that is a sample instant, the outputs are computed from the
 //!   state and the inputs set at that point (direct feedthrough, declared in ModelStructure);
-//!   between sample instants they hold the values of the last sample;
+//!   every communication point is a sample instant, since steps off the grid are refused;
 //! * `fmi2DoStep(t, h)` processes every sample instant in `[t, t + h)` with the inputs held,
 //!   so one step of `n T_s` equals `n` steps of `T_s` bit for bit; a step that does not start
 //!   and end on sample instants is refused with `fmi2Error` (the instance stays usable).
@@ -144,19 +144,13 @@ const MAX_SAMPLES_PER_CALL: f64 = 1e7;
 pub struct TensionController {
     ctrl: Controller,
     start_time: f64,
-    /// The next sample instant not yet processed.
+    /// The next sample instant not yet processed (the one at the current communication point).
     next_k: u64,
-    /// Outputs of the last processed sample (held between sample instants).
-    held: [f64; 7],
 }
 
 impl TensionController {
     fn t_of(&self, k: u64) -> f64 {
         self.start_time + k as f64 * self.ctrl.params.sample_period
-    }
-
-    fn pack(o: &ControllerOutputs) -> [f64; 7] {
-        [o.u_u, o.u_r, o.tension_est, o.R_u_est, o.R_r_est, o.v_ref, o.J_u_est]
     }
 }
 
@@ -173,20 +167,21 @@ impl Model for TensionController {
         let mut ctrl = Controller::new(params_from(values)?)?;
         let inputs = inputs_from(values);
         ctrl.initialize(&inputs);
-        let held = Self::pack(&ctrl.outputs(0, &inputs));
-        Ok(TensionController { ctrl, start_time, next_k: 0, held })
+        Ok(TensionController { ctrl, start_time, next_k: 0 })
     }
 
-    fn outputs(&self, v: &mut Values, time: f64) -> Result<(), String> {
-        let ts = self.ctrl.params.sample_period;
-        // Steps are refused unless they end on sample instants, so `time` is one; `held` serves
-        // a restored state whose time lies between instants.
-        let y = if (time - self.t_of(self.next_k)).abs() <= SAMPLE_RTOL * ts {
-            Self::pack(&self.ctrl.outputs(self.next_k, &inputs_from(v)))
-        } else {
-            self.held
-        };
-        for (vr, x) in [V::u_u, V::u_r, V::tension_est, V::R_u_est, V::R_r_est, V::v_ref, V::J_u_est].into_iter().zip(y) {
+    /// `check_step` keeps every communication point on a sample instant, the one of `next_k`.
+    fn outputs(&self, v: &mut Values, _time: f64) -> Result<(), String> {
+        let o: ControllerOutputs = self.ctrl.outputs(self.next_k, &inputs_from(v));
+        for (vr, x) in [
+            (V::u_u, o.u_u),
+            (V::u_r, o.u_r),
+            (V::tension_est, o.tension_est),
+            (V::R_u_est, o.R_u_est),
+            (V::R_r_est, o.R_r_est),
+            (V::v_ref, o.v_ref),
+            (V::J_u_est, o.J_u_est),
+        ] {
             v.set_real(vr, x);
         }
         Ok(())
@@ -216,7 +211,7 @@ impl Model for TensionController {
             return Err("its controller parameters differ from its variables".into());
         }
         self.ctrl.params.validate()?;
-        if !self.start_time.is_finite() || self.held.iter().any(|x| !x.is_finite()) {
+        if !self.start_time.is_finite() {
             return Err("its sample bookkeeping is not finite".into());
         }
         Ok(())
@@ -228,7 +223,6 @@ impl Model for TensionController {
         let end = t + h - SAMPLE_RTOL * ts;
         while self.t_of(self.next_k) < end {
             let k = self.next_k;
-            self.held = Self::pack(&self.ctrl.outputs(k, &inputs));
             self.ctrl.sample(k, &inputs);
             self.next_k += 1;
         }
