@@ -9,9 +9,11 @@
 #![allow(non_snake_case)]
 
 pub mod control;
+#[cfg(feature = "tools")]
 pub mod design;
 pub mod fmi2;
 pub mod models;
+#[cfg(feature = "tools")]
 pub mod package;
 pub mod plant;
 

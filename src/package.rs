@@ -1,14 +1,18 @@
-//! The FMU packager: reads the model description and documentation out of a built
-//! cdylib (through its `webtension_*` symbols, with `libloading`) and writes the .fmu zip
-//! atomically (a temporary file in the target folder, renamed when complete).
+//! The FMU packager: writes an `.fmu` from a model of this crate and its built binary.
+//!
+//! The model description and the documentation are generated from the model's variable table
+//! (the same code the binary was compiled from). Before anything is written, the binary is
+//! loaded with `libloading` and instantiated with the description's GUID: the binary computes
+//! its own GUID from its own table at `fmi2Instantiate` and refuses a different one, so an
+//! `.fmu` whose XML and binary disagree cannot be produced. The zip is written atomically (a
+//! temporary file in the target folder, renamed when complete).
 
-use crate::fmi2::abi;
+use crate::fmi2::{abi, Model};
 use crate::models::{controller::TensionController, plant::WebPlant};
-use std::ffi::c_char;
+use fmi_sys::fmi2 as sys;
+use std::ffi::{c_char, c_void, CString};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-type MetaFn = unsafe extern "C" fn(*mut c_char, usize) -> isize;
 
 /// The model description generated from the variable table of a model of this crate.
 pub fn model_description_of(model: &str) -> Result<String, String> {
@@ -19,50 +23,111 @@ pub fn model_description_of(model: &str) -> Result<String, String> {
     }
 }
 
-fn read_meta(lib: &libloading::Library, symbol: &[u8]) -> Result<String, String> {
-    let name = String::from_utf8_lossy(symbol).into_owned();
-    // SAFETY: the symbol is defined by export_fmi2! with exactly this signature.
-    let f: libloading::Symbol<MetaFn> = unsafe { lib.get(symbol) }.map_err(|e| format!("{name} not found in the library: {e}"))?;
-    let n = unsafe { f(std::ptr::null_mut(), 0) };
-    if n < 0 {
-        return Err(format!("{name} failed (invalid variable table)"));
+/// The `documentation/index.html` of a model of this crate.
+pub fn documentation_of(model: &str) -> Result<String, String> {
+    match model {
+        "WebPlant" => abi::documentation::<WebPlant>(),
+        "TensionController" => abi::documentation::<TensionController>(),
+        other => Err(format!("unknown model {other} (WebPlant or TensionController)")),
     }
-    let mut buf = vec![0u8; n as usize + 1];
-    let m = unsafe { f(buf.as_mut_ptr() as *mut c_char, buf.len()) };
-    if m != n {
-        return Err(format!("{name} changed length between calls"));
-    }
-    buf.truncate(n as usize);
-    String::from_utf8(buf).map_err(|e| format!("{name}: not UTF-8: {e}"))
 }
 
-fn attr<'a>(xml: &'a str, name: &str) -> Option<&'a str> {
-    let key = format!(" {name}=\"");
-    let i = xml.find(&key)? + key.len();
-    let j = xml[i..].find('"')? + i;
-    Some(&xml[i..j])
+fn guid_of(model: &str) -> Result<String, String> {
+    match model {
+        "WebPlant" => crate::fmi2::modeldesc::guid(WebPlant::info(), WebPlant::variables()),
+        "TensionController" => {
+            crate::fmi2::modeldesc::guid(TensionController::info(), TensionController::variables())
+        }
+        other => Err(format!("unknown model {other} (WebPlant or TensionController)")),
+    }
 }
 
-/// Packages `lib` into `out`; returns the path written.
-pub fn package(lib: &Path, out: &Path) -> Result<PathBuf, String> {
-    // SAFETY: loading our own cdylib; its initialisers are Rust's (none with side effects).
+unsafe extern "C" fn no_alloc(_n: usize, _size: usize) -> *mut c_void {
+    std::ptr::null_mut()
+}
+
+unsafe extern "C" fn no_free(_p: *mut c_void) {}
+
+/// Loads `lib` and instantiates it with `guid`: succeeds only if the binary was built from the
+/// same variable table (the binary checks the GUID against its own).
+pub fn check_binary(lib: &Path, model: &str, guid: &str) -> Result<(), String> {
+    type Instantiate = unsafe extern "C" fn(
+        sys::fmi2String,
+        sys::fmi2Type,
+        sys::fmi2String,
+        sys::fmi2String,
+        *const sys::fmi2CallbackFunctions,
+        sys::fmi2Boolean,
+        sys::fmi2Boolean,
+    ) -> sys::fmi2Component;
+    type Free = unsafe extern "C" fn(sys::fmi2Component);
+    // SAFETY: loading a cdylib of this workspace; its initialisers are Rust's (none with side
+    // effects beyond the runtime's own).
     let library = unsafe { libloading::Library::new(lib) }.map_err(|e| format!("cannot load {}: {e}", lib.display()))?;
-    let xml = read_meta(&library, b"webtension_model_description")?;
-    let html = read_meta(&library, b"webtension_documentation")?;
-    drop(library);
-    let id = attr(&xml, "modelIdentifier").ok_or("model description has no modelIdentifier")?;
+    // SAFETY: fmi2Instantiate and fmi2FreeInstance have these signatures (FMI 2.0 headers; the
+    // export macro checks them against fmi-sys at compile time).
+    let (inst, free) = unsafe {
+        let inst: libloading::Symbol<Instantiate> =
+            library.get(b"fmi2Instantiate").map_err(|e| format!("{}: no fmi2Instantiate: {e}", lib.display()))?;
+        let free: libloading::Symbol<Free> =
+            library.get(b"fmi2FreeInstance").map_err(|e| format!("{}: no fmi2FreeInstance: {e}", lib.display()))?;
+        (*inst, *free)
+    };
+    let callbacks = sys::fmi2CallbackFunctions {
+        // No logger: a C-variadic callback cannot be defined in stable Rust, and this FMU
+        // accepts a NULL logger (it then stays silent).
+        logger: None,
+        allocateMemory: Some(no_alloc),
+        freeMemory: Some(no_free),
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    let name = CString::new("packager-check").map_err(|e| e.to_string())?;
+    let cguid = CString::new(guid).map_err(|e| e.to_string())?;
+    // SAFETY: valid NUL-terminated strings and a callback struct that outlive the call.
+    let c = unsafe {
+        inst(
+            name.as_ptr(),
+            sys::fmi2Type_fmi2CoSimulation,
+            cguid.as_ptr(),
+            c"file:///".as_ptr() as *const c_char,
+            &callbacks,
+            0,
+            0,
+        )
+    };
+    if c.is_null() {
+        return Err(format!(
+            "{} refuses GUID {guid} of the {model} description: the binary was built from another version of the code",
+            lib.display()
+        ));
+    }
+    // SAFETY: `c` was just returned by this library's fmi2Instantiate.
+    unsafe { free(c) };
+    Ok(())
+}
+
+/// Packages the built binary `lib` of `model` into `out`; returns the path written.
+pub fn package(model: &str, lib: &Path, out: &Path) -> Result<PathBuf, String> {
+    let xml = model_description_of(model)?;
+    let html = documentation_of(model)?;
+    check_binary(lib, model, &guid_of(model)?)?;
     let binary = std::fs::read(lib).map_err(|e| format!("cannot read {}: {e}", lib.display()))?;
 
     let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", out.file_name().and_then(|s| s.to_str()).unwrap_or("fmu"), std::process::id()));
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        out.file_name().and_then(|s| s.to_str()).unwrap_or("fmu"),
+        std::process::id()
+    ));
     let write = || -> Result<(), String> {
         let f = std::fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
         let mut z = zip::ZipWriter::new(f);
         let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
         let entries: [(String, &[u8]); 3] = [
             ("modelDescription.xml".into(), xml.as_bytes()),
-            (format!("binaries/linux64/{id}.so"), &binary),
+            (format!("binaries/linux64/{model}.so"), &binary),
             ("documentation/index.html".into(), html.as_bytes()),
         ];
         for (name, data) in entries {
@@ -72,7 +137,8 @@ pub fn package(lib: &Path, out: &Path) -> Result<PathBuf, String> {
         z.finish().map_err(|e| format!("zip: {e}"))?.sync_all().map_err(|e| format!("sync: {e}"))?;
         Ok(())
     };
-    match write().and_then(|()| std::fs::rename(&tmp, out).map_err(|e| format!("cannot move into {}: {e}", out.display()))) {
+    match write().and_then(|()| std::fs::rename(&tmp, out).map_err(|e| format!("cannot move into {}: {e}", out.display())))
+    {
         Ok(()) => Ok(out.to_path_buf()),
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);

@@ -1,8 +1,8 @@
 //! `webtension`: the project's command-line tool.
 //!
-//! * `webtension package --lib target/release/libWebPlant.so --out dist/WebPlant.fmu`
-//!   packages a built FMU binary; the model description and documentation are read out of
-//!   the binary itself, so the XML and the binary cannot disagree.
+//! * `webtension package WebPlant --lib target/release/libWebPlant.so --out dist/WebPlant.fmu`
+//!   packages a built FMU binary with the model description generated from the same code;
+//!   the binary is instantiated with the description's GUID first, so the two cannot disagree.
 //! * `webtension xml WebPlant` prints the model description generated from the variable table.
 //! * `webtension design ...` runs the frequency-domain design tool (Section IV of the paper).
 
@@ -21,6 +21,8 @@ struct Cli {
 enum Cmd {
     /// Package a built FMU shared library into an .fmu (atomically).
     Package {
+        /// The model (WebPlant or TensionController).
+        model: String,
         /// The cdylib built by cargo (e.g. target/release/libWebPlant.so).
         #[arg(long)]
         lib: PathBuf,
@@ -37,7 +39,7 @@ enum Cmd {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let r = match cli.cmd {
-        Cmd::Package { lib, out } => webtension::package::package(&lib, &out).map(|p| {
+        Cmd::Package { model, lib, out } => webtension::package::package(&model, &lib, &out).map(|p| {
             println!("wrote {}", p.display());
         }),
         Cmd::Xml { model } => webtension::package::model_description_of(&model).map(|x| print!("{x}")),

@@ -471,30 +471,7 @@ pub fn documentation<M: Model>() -> Result<String, String> {
     modeldesc::documentation_html(M::info(), M::variables())
 }
 
-/// Copies `text` into a host buffer: returns the byte length (without NUL) and writes
-/// `min(len, cap-1)` bytes plus NUL when `buf` is non-NULL. Used by the packager's
-/// `webtension_*` metadata symbols.
-///
-/// # Safety
-/// `buf` is NULL or points to `cap` writable bytes.
-pub unsafe fn copy_out(text: &Result<String, String>, buf: *mut c_char, cap: usize) -> isize {
-    match text {
-        Ok(s) => {
-            if !buf.is_null() && cap > 0 {
-                let n = s.len().min(cap - 1);
-                unsafe {
-                    std::ptr::copy_nonoverlapping(s.as_ptr() as *const c_char, buf, n);
-                    *buf.add(n) = 0;
-                }
-            }
-            s.len() as isize
-        }
-        Err(_) => -1,
-    }
-}
-
 /// Defines all FMI 2.0 common and Co-Simulation functions of one FMU for model type `$m`,
-/// plus `webtension_model_description` / `webtension_documentation` for the packager.
 /// Each symbol is checked against the standard's function type at compile time.
 #[macro_export]
 macro_rules! export_fmi2 {
@@ -578,10 +555,6 @@ macro_rules! export_fmi2 {
             #[no_mangle] pub unsafe extern "C" fn fmi2GetStringStatus(c: sys::fmi2Component, _k: sys::fmi2StatusKind, _v: *mut sys::fmi2String) -> sys::fmi2Status { unsafe { abi::unsupported::<M>(c, "fmi2GetStringStatus", "doStep never returns fmi2Pending") } }
             check!(fmi2GetStringStatus, fmi2GetStringStatusTYPE);
 
-            /// The modelDescription.xml this binary was built from (packager use).
-            #[no_mangle] pub unsafe extern "C" fn webtension_model_description(buf: *mut c_char, cap: usize) -> isize { unsafe { abi::copy_out(&abi::model_description::<M>(), buf, cap) } }
-            /// The documentation/index.html of this FMU (packager use).
-            #[no_mangle] pub unsafe extern "C" fn webtension_documentation(buf: *mut c_char, cap: usize) -> isize { unsafe { abi::copy_out(&abi::documentation::<M>(), buf, cap) } }
         }
     };
 }
