@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TensionController" guid="{0b46aca9-9471-ada3-f5cd-2b8e163f629c}" description="Observer-based web tension controller with Coulomb friction, bearing friction and inertia compensation (Lin 2003), digital at sample_period" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TensionController" guid="{eb5a5e29-8074-d4ce-cb9e-f6d9c1462758}" description="Observer-based web tension controller with Coulomb friction, bearing friction and inertia compensation (Lin 2003), digital at sample_period" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TensionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"><BaseUnit/></Unit>
@@ -86,22 +86,22 @@
       <Real unit="s" min="0" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="K_pt" valueReference="18" description="Tension PI proportional gain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V/N" start="0.04413"/>
+      <Real unit="V/N" min="0" start="0.04413"/>
     </ScalarVariable>
     <ScalarVariable name="K_it" valueReference="19" description="Tension PI integral gain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V/(N.s)" start="0.5019"/>
+      <Real unit="V/(N.s)" min="0" start="0.5019"/>
     </ScalarVariable>
     <ScalarVariable name="K_ps" valueReference="20" description="Speed PI proportional gain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V.s/rad" start="0.3686"/>
+      <Real unit="V.s/rad" min="0" start="0.3686"/>
     </ScalarVariable>
     <ScalarVariable name="K_is" valueReference="21" description="Speed PI integral gain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V/rad" start="2.58"/>
+      <Real unit="V/rad" min="0" start="2.58"/>
     </ScalarVariable>
     <ScalarVariable name="K_po" valueReference="22" description="Observer proportional gain (2 J/tau_o)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.00980665"/>
+      <Real unit="N.m.s/rad" min="0" start="0.00980665"/>
     </ScalarVariable>
     <ScalarVariable name="K_io" valueReference="23" description="Observer integral gain (J/(zeta tau_o)^2)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/rad" start="0.032688833333333334"/>
+      <Real unit="N.m/rad" min="0" start="0.032688833333333334"/>
     </ScalarVariable>
     <ScalarVariable name="T_f" valueReference="24" description="Filtered inertia block time constant (tau_o/a)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0" start="0.015"/>
@@ -146,10 +146,10 @@
       <Real unit="s" min="0" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="accel" valueReference="38" description="Speed profile: surface acceleration of the ramp" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s2" start="0.7"/>
+      <Real unit="m/s2" min="0" start="0.7"/>
     </ScalarVariable>
     <ScalarVariable name="v_final" valueReference="39" description="Speed profile: final surface speed" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="3.5"/>
+      <Real unit="m/s" min="0" start="3.5"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

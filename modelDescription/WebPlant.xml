@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="WebPlant" guid="{117490dc-e626-959e-3030-f61e192392e0}" description="Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="WebPlant" guid="{607f9640-4913-7bd6-e77e-a22eca25e290}" description="Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="WebPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
@@ -103,10 +103,10 @@
     <ScalarVariable name="C_r" valueReference="25" description="Rewind Coulomb friction torque" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" min="0" start="0.034323275"/>
     </ScalarVariable>
-    <ScalarVariable name="C_su" valueReference="26" description="Unwind static (breakaway) friction torque" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="C_su" valueReference="26" description="Unwind static (breakaway) friction torque, &gt;= C_u" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" min="0" start="0.034323275"/>
     </ScalarVariable>
-    <ScalarVariable name="C_sr" valueReference="27" description="Rewind static (breakaway) friction torque" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="C_sr" valueReference="27" description="Rewind static (breakaway) friction torque, &gt;= C_r" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" min="0" start="0.034323275"/>
     </ScalarVariable>
     <ScalarVariable name="K_u" valueReference="28" description="Unwind motor torque constant" causality="parameter" variability="fixed" initial="exact">
@@ -128,7 +128,7 @@
       <Real unit="rad/s" min="0" start="0.0001"/>
     </ScalarVariable>
     <ScalarVariable name="max_step" valueReference="34" description="Largest internal RK4 sub-step" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0" start="0.00025"/>
+      <Real unit="s" min="1e-7" start="0.00025"/>
     </ScalarVariable>
     <ScalarVariable name="tau_lc" valueReference="35" description="Load-cell first-order lag time constant (0: ideal load cell)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0" start="0"/>

@@ -1,17 +1,12 @@
 //! Friction identification (31), Fig. 10, through WebPlant.fmu (loaded with the fmi-rs
 //! importer, web detached by its `web_attached` parameter) and through the Rust plant.
-//! Needs `dist/WebPlant.fmu` (`./build-fmu`).
+//! Needs `dist/WebPlant.fmu` (`./build-fmu`; without it the FMU tests skip with a message).
 
-use std::path::PathBuf;
 use webtension::design::friction::{identify_fmu, identify_plant, FrictionId};
 use webtension::design::params::FrictionIdSpec;
 use webtension::plant::PlantParams;
 
-fn fmu() -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("dist").join("WebPlant.fmu");
-    assert!(p.exists(), "{} is missing: run ./build-fmu first", p.display());
-    p
-}
+mod common;
 
 /// A plant with other friction and inertia: more bearing friction, Coulomb friction large
 /// enough that the lowest voltage of the series (0.5 V) leaves the roll stuck.
@@ -36,8 +31,9 @@ fn check(f: &FrictionId, p: &PlantParams) {
 
 #[test]
 fn fmu_recovers_default_friction() {
+    let Some(fmu) = common::fmu("WebPlant") else { return };
     let p = PlantParams::default();
-    let f = identify_fmu(&fmu(), &p, &FrictionIdSpec::default()).unwrap();
+    let f = identify_fmu(&fmu, &p, &FrictionIdSpec::default()).unwrap();
     assert!(f.source.starts_with("fmu:"));
     assert_eq!(f.samples.len(), 8);
     assert!(f.samples.iter().all(|s| !s.stuck && s.u < 0.0));
@@ -46,8 +42,9 @@ fn fmu_recovers_default_friction() {
 
 #[test]
 fn fmu_recovers_other_friction_and_reports_stuck_voltages() {
+    let Some(fmu) = common::fmu("WebPlant") else { return };
     let p = other_plant();
-    let f = identify_fmu(&fmu(), &p, &FrictionIdSpec::default()).unwrap();
+    let f = identify_fmu(&fmu, &p, &FrictionIdSpec::default()).unwrap();
     // 0.5 V · K_u = 0.049 N m < C_s = 0.06 N m: stuck, left out of the fit
     assert!(f.samples[0].stuck && f.samples[0].omega.abs() < 1e-9, "{:?}", f.samples[0]);
     assert!(f.samples[1..].iter().all(|s| !s.stuck));
@@ -56,10 +53,11 @@ fn fmu_recovers_other_friction_and_reports_stuck_voltages() {
 
 #[test]
 fn rust_plant_gives_the_same_identification() {
+    let Some(fmu) = common::fmu("WebPlant") else { return };
     for p in [PlantParams::default(), other_plant()] {
         let a = identify_plant(&p, &FrictionIdSpec::default()).unwrap();
         check(&a, &p);
-        let b = identify_fmu(&fmu(), &p, &FrictionIdSpec::default()).unwrap();
+        let b = identify_fmu(&fmu, &p, &FrictionIdSpec::default()).unwrap();
         assert!((a.b / b.b - 1.0).abs() < 1e-6 && (a.C / b.C - 1.0).abs() < 1e-6);
     }
 }

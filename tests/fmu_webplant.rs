@@ -1,30 +1,29 @@
 //! WebPlant.fmu driven from Rust through the fmi-rs importer (`fmi` crate), as a host would:
 //! load, instantiate, initialize, step, get/set, FMU state save/restore/serialize, free.
-//! Needs `dist/WebPlant.fmu` (`./build-fmu`; the README's test command builds it first).
+//! Needs `dist/WebPlant.fmu` (`./build-fmu`; the README's test command builds it first,
+//! a plain `cargo test` without it skips these tests with a message).
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::{FmiInstance, FmiStatus};
-use std::path::PathBuf;
-use webtension::models::plant::{V, VARS};
+use webtension::models::plant::VARS;
 use webtension::plant::PlantParams;
 
-fn fmu_path(name: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("dist").join(format!("{name}.fmu"));
-    assert!(p.exists(), "{} is missing: run ./build-fmu first", p.display());
-    p
+mod common;
+
+/// The importer of dist/WebPlant.fmu; `None` (test skipped) when it was not built.
+fn import() -> Option<Fmi2Import> {
+    let path = common::fmu("WebPlant")?;
+    Some(fmi::import::from_path::<Fmi2Import>(path).expect("WebPlant.fmu imports"))
 }
 
-fn import() -> Fmi2Import {
-    fmi::import::from_path::<Fmi2Import>(fmu_path("WebPlant")).expect("WebPlant.fmu imports")
-}
-
-fn vr(v: V) -> u32 {
-    v as u32
+/// The value reference of a variable, by name (as a host finds it in the model description).
+fn vr(name: &str) -> u32 {
+    VARS.iter().position(|v| v.name == name).unwrap_or_else(|| panic!("no variable {name}")) as u32
 }
 
 /// Instantiates, sets parameters (name, value), initializes at t = 0.
-fn start(imp: &Fmi2Import, params: &[(V, f64)], inputs: &[(V, f64)]) -> InstanceCS {
+fn start(imp: &Fmi2Import, params: &[(&str, f64)], inputs: &[(&str, f64)]) -> InstanceCS {
     let mut inst = imp.instantiate_cs("plant", false, false).expect("instantiate");
     inst.setup_experiment(None, 0.0, None).expect("setup");
     let vrs: Vec<u32> = params.iter().map(|p| vr(p.0)).collect();
@@ -38,7 +37,7 @@ fn start(imp: &Fmi2Import, params: &[(V, f64)], inputs: &[(V, f64)]) -> Instance
     inst
 }
 
-fn get(inst: &mut InstanceCS, v: V) -> f64 {
+fn get(inst: &mut InstanceCS, v: &str) -> f64 {
     let mut x = [0.0];
     inst.get_real(&[vr(v)], &mut x).expect("get_real");
     x[0]
@@ -50,7 +49,7 @@ fn run(inst: &mut InstanceCS, t0: f64, n: usize, h: f64) -> Vec<[f64; 3]> {
     for _ in 0..n {
         inst.do_step(t, h, true).expect("do_step");
         t += h;
-        out.push([get(inst, V::tension), get(inst, V::omega_u), get(inst, V::theta_r)]);
+        out.push([get(inst, "tension"), get(inst, "omega_u"), get(inst, "theta_r")]);
     }
     out
 }
@@ -62,8 +61,8 @@ fn stuck_rolls_hold_the_tension() {
     let t0 = 5.0;
     let u_u = (p.R_u0 * t0 - 0.5 * p.C_su) / p.K_u;
     let u_r = (p.R_r0 * t0 + 0.5 * p.C_sr) / p.K_r;
-    let imp = import();
-    let mut inst = start(&imp, &[(V::tension_0, t0)], &[(V::u_u, u_u), (V::u_r, u_r)]);
+    let Some(imp) = import() else { return };
+    let mut inst = start(&imp, &[("tension_0", t0)], &[("u_u", u_u), ("u_r", u_r)]);
     let tr = run(&mut inst, 0.0, 2000, 1e-3);
     for s in &tr {
         assert_eq!(s[0], t0);
@@ -78,18 +77,18 @@ fn detached_unwind_spins_up_to_the_friction_balance() {
     let p = PlantParams::default();
     let u_u = -2.0;
     let expect = (-p.K_u * u_u - p.C_u) / p.b_u;
-    let imp = import();
-    let mut inst = start(&imp, &[], &[(V::u_u, u_u)]);
+    let Some(imp) = import() else { return };
+    let mut inst = start(&imp, &[], &[("u_u", u_u)]);
     let mut b = [0];
-    inst.set_boolean(&[vr(V::web_attached)], &[0]).expect_err("web_attached is fixed after initialization");
-    inst.get_boolean(&[vr(V::web_attached)], &mut b).unwrap();
+    inst.set_boolean(&[vr("web_attached")], &[0]).expect_err("web_attached is fixed after initialization");
+    inst.get_boolean(&[vr("web_attached")], &mut b).unwrap();
     assert_eq!(b[0], 1);
     drop(inst);
     let mut inst = imp.instantiate_cs("plant", false, false).unwrap();
     inst.setup_experiment(None, 0.0, None).unwrap();
-    inst.set_boolean(&[vr(V::web_attached)], &[0]).unwrap();
+    inst.set_boolean(&[vr("web_attached")], &[0]).unwrap();
     Common::enter_initialization_mode(&mut inst).unwrap();
-    inst.set_real(&[vr(V::u_u)], &[u_u]).unwrap();
+    inst.set_real(&[vr("u_u")], &[u_u]).unwrap();
     Common::exit_initialization_mode(&mut inst).unwrap();
     // Variable communication step sizes: 30 s in steps of 10 ms and 20 ms.
     let mut t = 0.0;
@@ -98,10 +97,10 @@ fn detached_unwind_spins_up_to_the_friction_balance() {
         inst.do_step(t, h, true).unwrap();
         t += h;
     }
-    let w = get(&mut inst, V::omega_u);
+    let w = get(&mut inst, "omega_u");
     assert!((w - expect).abs() < 1e-6 * expect, "omega_u = {w}, expected {expect}");
-    assert_eq!(get(&mut inst, V::tension), 0.0);
-    assert!((get(&mut inst, V::v_u) - w * p.R_u0).abs() < 1e-12);
+    assert_eq!(get(&mut inst, "tension"), 0.0);
+    assert!((get(&mut inst, "v_u") - w * p.R_u0).abs() < 1e-12);
 }
 
 #[test]
@@ -117,20 +116,20 @@ fn constant_torques_settle_at_the_hand_derived_steady_state() {
     let w_r = v_r / p.R_r0;
     let u_u = (p.R_u0 * t_ss - p.b_u * w_u - p.C_u) / p.K_u;
     let u_r = (p.R_r0 * t_ss + p.b_r * w_r + p.C_r) / p.K_r;
-    let imp = import();
-    let mut inst = start(&imp, &[(V::tension_0, t_ss), (V::h, 1e-12)], &[(V::u_u, u_u), (V::u_r, u_r)]);
+    let Some(imp) = import() else { return };
+    let mut inst = start(&imp, &[("tension_0", t_ss), ("h", 1e-12)], &[("u_u", u_u), ("u_r", u_r)]);
     run(&mut inst, 0.0, 3000, 0.01);
-    let t = get(&mut inst, V::tension);
+    let t = get(&mut inst, "tension");
     assert!((t - t_ss).abs() < 1e-6 * t_ss, "tension {t} N, hand-derived {t_ss} N");
-    assert!((get(&mut inst, V::omega_u) - w_u).abs() < 1e-6 * w_u);
-    assert!((get(&mut inst, V::omega_r) - w_r).abs() < 1e-6 * w_r);
-    assert!((get(&mut inst, V::v_r) - v_r).abs() < 1e-6 * v_r);
+    assert!((get(&mut inst, "omega_u") - w_u).abs() < 1e-6 * w_u);
+    assert!((get(&mut inst, "omega_r") - w_r).abs() < 1e-6 * w_r);
+    assert!((get(&mut inst, "v_r") - v_r).abs() < 1e-6 * v_r);
 }
 
 #[test]
 fn fmu_state_restore_and_serialization_reproduce_the_trajectory_bit_for_bit() {
-    let imp = import();
-    let mut inst = start(&imp, &[(V::tension_0, 4.0)], &[(V::u_u, 1.6), (V::u_r, 1.5)]);
+    let Some(imp) = import() else { return };
+    let mut inst = start(&imp, &[("tension_0", 4.0)], &[("u_u", 1.6), ("u_r", 1.5)]);
     run(&mut inst, 0.0, 300, 1e-3);
     let s = inst.get_fmu_state().expect("get state");
     let bytes = inst.serialize_fmu_state(&s).expect("serialize");
@@ -157,9 +156,10 @@ fn fmu_state_restore_and_serialization_reproduce_the_trajectory_bit_for_bit() {
 
 #[test]
 fn instances_are_independent_across_threads() {
-    let imp = std::sync::Arc::new(import());
+    let Some(imp) = import() else { return };
+    let imp = std::sync::Arc::new(imp);
     let reference = {
-        let mut inst = start(&imp, &[(V::tension_0, 4.0)], &[(V::u_u, 1.6), (V::u_r, 1.5)]);
+        let mut inst = start(&imp, &[("tension_0", 4.0)], &[("u_u", 1.6), ("u_r", 1.5)]);
         run(&mut inst, 0.0, 400, 1e-3)
     };
     let handles: Vec<_> = (0..2)
@@ -167,15 +167,15 @@ fn instances_are_independent_across_threads() {
             let imp = imp.clone();
             std::thread::spawn(move || {
                 // A second, differently driven instance runs interleaved on the same thread.
-                let mut a = start(&imp, &[(V::tension_0, 4.0)], &[(V::u_u, 1.6), (V::u_r, 1.5)]);
-                let b = start(&imp, &[(V::tension_0, 2.0 + k as f64)], &[(V::u_u, 0.5), (V::u_r, 2.5)]);
+                let mut a = start(&imp, &[("tension_0", 4.0)], &[("u_u", 1.6), ("u_r", 1.5)]);
+                let b = start(&imp, &[("tension_0", 2.0 + k as f64)], &[("u_u", 0.5), ("u_r", 2.5)]);
                 let mut out = Vec::new();
                 let mut t = 0.0;
                 for _ in 0..400 {
                     a.do_step(t, 1e-3, true).unwrap();
                     b.do_step(t, 1e-3, true).unwrap();
                     t += 1e-3;
-                    out.push([get(&mut a, V::tension), get(&mut a, V::omega_u), get(&mut a, V::theta_r)]);
+                    out.push([get(&mut a, "tension"), get(&mut a, "omega_u"), get(&mut a, "theta_r")]);
                 }
                 out
             })
@@ -190,15 +190,15 @@ fn instances_are_independent_across_threads() {
 fn radius_outputs_follow_the_spiral_law() {
     // R_u = R_u0 - h theta_u / 2pi, R_r = R_r0 + h theta_r / 2pi (29), (30), as seen by a host.
     let p = PlantParams::default();
-    let imp = import();
-    let mut inst = start(&imp, &[(V::tension_0, 4.0)], &[(V::u_u, 1.6), (V::u_r, 1.5)]);
+    let Some(imp) = import() else { return };
+    let mut inst = start(&imp, &[("tension_0", 4.0)], &[("u_u", 1.6), ("u_r", 1.5)]);
     run(&mut inst, 0.0, 2000, 1e-3);
-    let (tu, tr) = (get(&mut inst, V::theta_u), get(&mut inst, V::theta_r));
+    let (tu, tr) = (get(&mut inst, "theta_u"), get(&mut inst, "theta_r"));
     assert!(tu > 20.0 && tr > 20.0, "both rolls must have turned (theta_u = {tu}, theta_r = {tr})");
     let two_pi = 2.0 * std::f64::consts::PI;
-    assert!((get(&mut inst, V::R_u) - (p.R_u0 - p.h * tu / two_pi)).abs() < 1e-15);
-    assert!((get(&mut inst, V::R_r) - (p.R_r0 + p.h * tr / two_pi)).abs() < 1e-15);
-    assert_eq!(VARS[V::R_r as usize].name, "R_r");
+    assert!((get(&mut inst, "R_u") - (p.R_u0 - p.h * tu / two_pi)).abs() < 1e-15);
+    assert!((get(&mut inst, "R_r") - (p.R_r0 + p.h * tr / two_pi)).abs() < 1e-15);
+    assert_eq!(VARS[vr("R_r") as usize].name, "R_r");
     Common::terminate(&mut inst).expect("terminate");
     assert_eq!(inst.name(), "plant");
 }

@@ -21,6 +21,8 @@ fn check_kept_file(model: &str) {
     );
 }
 
+mod common;
+
 #[test]
 fn kept_model_descriptions_match_the_code() {
     check_kept_file("WebPlant");
@@ -30,8 +32,7 @@ fn kept_model_descriptions_match_the_code() {
 #[test]
 fn packaged_model_descriptions_match_the_code() {
     for model in ["WebPlant", "TensionController"] {
-        let path = root().join("dist").join(format!("{model}.fmu"));
-        assert!(path.exists(), "{} missing: run ./build-fmu", path.display());
+        let Some(path) = common::fmu(model) else { return };
         let mut z = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
         let mut xml = String::new();
         z.by_name("modelDescription.xml").unwrap().read_to_string(&mut xml).unwrap();

@@ -18,6 +18,7 @@
 //! tension; positive `u_r` winds the web on.
 
 mod observer;
+mod params;
 mod pi;
 mod profile;
 mod radius;
@@ -25,328 +26,16 @@ mod song;
 #[cfg(test)]
 mod tests;
 
-pub use observer::{coulomb_sign, observer_gains, spectral_radius, PiObserver};
+pub use observer::{coulomb_sign, observer_gains, PiObserver};
+pub use params::{
+    ControllerParams, Feedback, A_O, B_FRICTION, C_FRICTION, TAU_O, TENSION_REF_DEFAULT, ZETA_O,
+};
 pub use pi::PiController;
 pub use profile::SpeedProfile;
 pub use radius::RadiusEstimator;
 pub use song::SongEstimator;
 
 use serde::{Deserialize, Serialize};
-use std::f64::consts::PI;
-
-use crate::G0;
-
-/// Observer time constant of the paper's design, `τ_o = τ_ol / 10` [s] (MODEL.md §2).
-pub const TAU_O: f64 = 0.15;
-/// Observer damping ζ of the paper's design.
-pub const ZETA_O: f64 = 1.0;
-/// Ratio `a = τ_o / T_f` of the paper's design.
-pub const A_O: f64 = 10.0;
-/// Bearing friction of the rig, `b_u = b_r` [N m s/rad] (MODEL.md §4: 5.0e-5 kgf m s).
-pub const B_FRICTION: f64 = 5.0e-5 * G0;
-/// Coulomb friction of the rig, `C_u = C_r` [N m] (MODEL.md §4: 3.5e-3 kgf m).
-pub const C_FRICTION: f64 = 3.5e-3 * G0;
-
-/// Which tension the tension PI law feeds back.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Feedback {
-    /// The unified PI observer of Figs. 2-4 (Fig. 6).
-    PiObserver = 1,
-    /// Song's formula (9), (10).
-    Song = 2,
-    /// The load cell (classical controller, Fig. 5); the PI observer still runs for monitoring.
-    LoadCell = 3,
-}
-
-impl TryFrom<i32> for Feedback {
-    type Error = String;
-    fn try_from(v: i32) -> Result<Self, String> {
-        match v {
-            1 => Ok(Feedback::PiObserver),
-            2 => Ok(Feedback::Song),
-            3 => Ok(Feedback::LoadCell),
-            _ => Err(format!(
-                "feedback = {v} is not one of 1 (PI observer), 2 (Song's formula), 3 (load cell)"
-            )),
-        }
-    }
-}
-
-impl From<Feedback> for i32 {
-    fn from(f: Feedback) -> i32 {
-        f as i32
-    }
-}
-
-/// Controller parameters, SI units. Defaults: MODEL.md §4, Case 4 (proposed controller).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ControllerParams {
-    /// Tension feedback source.
-    pub feedback: Feedback,
-    /// γ of the PI observer.
-    pub inertia_compensation: bool,
-    /// Bearing friction used by the observer b̂ [N m s/rad].
-    pub b_hat: f64,
-    /// Coulomb friction used by the observer Ĉ [N m].
-    pub C_hat: f64,
-    /// Sample period T_s [s].
-    pub sample_period: f64,
-    /// Tension PI proportional gain [V/N].
-    pub K_pt: f64,
-    /// Tension PI integral gain [V/(N s)].
-    pub K_it: f64,
-    /// Speed PI proportional gain [V s/rad].
-    pub K_ps: f64,
-    /// Speed PI integral gain [V/rad].
-    pub K_is: f64,
-    /// Observer proportional gain [N m s/rad].
-    pub K_po: f64,
-    /// Observer integral gain [N m/rad].
-    pub K_io: f64,
-    /// Observer inertia-filter time constant [s].
-    pub T_f: f64,
-    /// Song filter natural frequency [rad/s].
-    pub omega_f: f64,
-    /// Song filter damping.
-    pub zeta_f: f64,
-    /// Controller's initial unwind radius R̂_u0 [m].
-    pub R_u0: f64,
-    /// Controller's initial rewind radius R̂_r0 [m].
-    pub R_r0: f64,
-    /// Controller's web thickness ĥ [m].
-    pub h: f64,
-    /// Core radius [m].
-    pub R_core: f64,
-    /// Fixed inertia of the unwind drive [kg m²].
-    pub J_fix_u: f64,
-    /// Web density [kg/m³].
-    pub rho: f64,
-    /// Web width [m].
-    pub w: f64,
-    /// Unwind torque constant [N m/V].
-    pub K_u: f64,
-    /// Rewind torque constant [N m/V].
-    pub K_r: f64,
-    /// Drive voltage limit [V].
-    pub u_max: f64,
-    /// Rest time before the speed ramp [s].
-    pub t_hold: f64,
-    /// Ramp acceleration [m/s²].
-    pub accel: f64,
-    /// Final web speed [m/s].
-    pub v_final: f64,
-}
-
-impl Default for ControllerParams {
-    fn default() -> Self {
-        let (R_u0, R_core, h, rho): (f64, f64, f64, f64) = (0.035, 0.0125, 40e-6, 1390.0);
-        // E·A = K·L = 2840.5 N with E = 4 GPa: w = E·A / (E h)
-        let w = 2840.5 / (4e9 * h);
-        // J_u(R_u0) = τ_ol b = 1.5 s · 5.0e-5 kgf m s = 7.5e-5 kgf m s² = 7.3550e-4 kg m²
-        let J_u0 = 7.5e-5 * G0;
-        let J_fix_u = J_u0 - 0.5 * PI * rho * w * (R_u0.powi(4) - R_core.powi(4));
-        let (K_po, K_io, T_f) = observer_gains(J_u0, TAU_O, ZETA_O, A_O);
-        ControllerParams {
-            feedback: Feedback::PiObserver,
-            inertia_compensation: true,
-            b_hat: B_FRICTION,
-            C_hat: C_FRICTION,
-            sample_period: 1e-3,
-            // phase-margin design of MODEL.md §3 at V̄_r = 3.5 m/s (4 significant digits)
-            K_pt: 0.04413,
-            K_it: 0.5019,
-            K_ps: 0.3686,
-            K_is: 2.580,
-            K_po,
-            K_io,
-            T_f,
-            omega_f: 66.7,
-            zeta_f: 1.0,
-            R_u0,
-            R_r0: 0.0125,
-            h,
-            R_core,
-            J_fix_u,
-            rho,
-            w,
-            K_u: 0.01 * G0,
-            K_r: 0.01 * G0,
-            u_max: 10.0,
-            t_hold: 2.0,
-            accel: 0.7,
-            v_final: 3.5,
-        }
-    }
-}
-
-fn require(errs: &mut Vec<String>, name: &str, value: f64, ok: bool, bound: &str) {
-    if !value.is_finite() {
-        errs.push(format!("{name} = {value} must be finite and {bound}"));
-    } else if !ok {
-        errs.push(format!("{name} = {value} must be {bound}"));
-    }
-}
-
-impl ControllerParams {
-    /// Paper's Case 1-4 observer settings (`case` 1..=4) on top of these parameters, with the
-    /// rig's friction `B_FRICTION`, `C_FRICTION` as b̂, Ĉ where a case uses them.
-    pub fn case(case: u8) -> Result<ControllerParams, String> {
-        let mut p = ControllerParams::default();
-        let (g, b, c) = match case {
-            1 => (false, 0.0, 0.0),
-            2 => (false, 0.0, C_FRICTION),
-            3 => (false, B_FRICTION, C_FRICTION),
-            4 => (true, B_FRICTION, C_FRICTION),
-            _ => return Err(format!("case = {case} must be 1, 2, 3 or 4")),
-        };
-        p.inertia_compensation = g;
-        p.b_hat = b;
-        p.C_hat = c;
-        Ok(p)
-    }
-
-    /// The online radius / inertia estimator these parameters describe.
-    pub fn radius_estimator(&self) -> RadiusEstimator {
-        RadiusEstimator {
-            R_u0: self.R_u0,
-            R_r0: self.R_r0,
-            h: self.h,
-            R_core: self.R_core,
-            J_fix_u: self.J_fix_u,
-            rho: self.rho,
-            w: self.w,
-        }
-    }
-
-    /// The PI observer (zero state) these parameters describe.
-    pub fn pi_observer(&self) -> PiObserver {
-        PiObserver::new(
-            self.K_po,
-            self.K_io,
-            self.T_f,
-            self.inertia_compensation,
-            self.b_hat,
-            self.C_hat,
-            self.K_u,
-        )
-    }
-
-    /// Song's estimator (zero state) these parameters describe.
-    pub fn song_estimator(&self) -> SongEstimator {
-        SongEstimator::new(self.omega_f, self.zeta_f, self.K_u)
-    }
-
-    /// The speed reference these parameters describe.
-    pub fn speed_profile(&self) -> SpeedProfile {
-        SpeedProfile {
-            t_hold: self.t_hold,
-            accel: self.accel,
-            v_final: self.v_final,
-        }
-    }
-
-    /// Check every parameter; the error lists every violated bound, naming the parameter.
-    /// Also rejects a sample period for which the discretised PI observer (over the whole
-    /// inertia range `Ĵ ∈ [J(R_core), J(R_u0)]`) or Song's filter is unstable (spectral radius of
-    /// the forward-Euler transition matrix ≥ 1).
-    pub fn validate(&self) -> Result<(), String> {
-        let mut e = Vec::new();
-        let p = self;
-        require(
-            &mut e,
-            "sample_period",
-            p.sample_period,
-            p.sample_period > 0.0,
-            "> 0 s",
-        );
-        for (n, v) in [
-            ("K_pt", p.K_pt),
-            ("K_it", p.K_it),
-            ("K_ps", p.K_ps),
-            ("K_is", p.K_is),
-        ] {
-            require(&mut e, n, v, v >= 0.0, ">= 0");
-        }
-        require(&mut e, "K_po", p.K_po, p.K_po > 0.0, "> 0 N m s/rad");
-        require(&mut e, "K_io", p.K_io, p.K_io > 0.0, "> 0 N m/rad");
-        require(&mut e, "T_f", p.T_f, p.T_f > 0.0, "> 0 s");
-        require(&mut e, "omega_f", p.omega_f, p.omega_f > 0.0, "> 0 rad/s");
-        require(&mut e, "zeta_f", p.zeta_f, p.zeta_f > 0.0, "> 0");
-        require(&mut e, "b_hat", p.b_hat, p.b_hat >= 0.0, ">= 0 N m s/rad");
-        require(&mut e, "C_hat", p.C_hat, p.C_hat >= 0.0, ">= 0 N m");
-        require(&mut e, "R_core", p.R_core, p.R_core > 0.0, "> 0 m");
-        require(
-            &mut e,
-            "R_u0",
-            p.R_u0,
-            p.R_u0 > p.R_core,
-            &format!("> R_core = {} m", p.R_core),
-        );
-        require(
-            &mut e,
-            "R_r0",
-            p.R_r0,
-            p.R_r0 >= p.R_core,
-            &format!(">= R_core = {} m", p.R_core),
-        );
-        require(&mut e, "h", p.h, p.h >= 0.0, ">= 0 m");
-        require(&mut e, "J_fix_u", p.J_fix_u, p.J_fix_u > 0.0, "> 0 kg m^2");
-        require(&mut e, "rho", p.rho, p.rho >= 0.0, ">= 0 kg/m^3");
-        require(&mut e, "w", p.w, p.w >= 0.0, ">= 0 m");
-        require(&mut e, "K_u", p.K_u, p.K_u > 0.0, "> 0 N m/V");
-        require(&mut e, "K_r", p.K_r, p.K_r > 0.0, "> 0 N m/V");
-        require(&mut e, "u_max", p.u_max, p.u_max > 0.0, "> 0 V");
-        require(&mut e, "t_hold", p.t_hold, p.t_hold >= 0.0, ">= 0 s");
-        require(&mut e, "accel", p.accel, p.accel >= 0.0, ">= 0 m/s^2");
-        require(&mut e, "v_final", p.v_final, p.v_final >= 0.0, ">= 0 m/s");
-        if !e.is_empty() {
-            return Err(e.join("; "));
-        }
-        // discrete stability of the observers at this sample period
-        let T_s = p.sample_period;
-        let radius = p.radius_estimator();
-        let obs = p.pi_observer();
-        let (J_lo, J_hi) = (radius.min_inertia(), radius.max_inertia());
-        let n = 16;
-        let mut worst: (f64, f64) = (0.0, J_hi);
-        for i in 0..=n {
-            let J = J_lo + (J_hi - J_lo) * i as f64 / n as f64;
-            let r = obs
-                .discrete_spectral_radius(T_s, J)
-                .map_err(|m| format!("PI observer at sample_period = {T_s} s: {m}"))?;
-            if r > worst.0 {
-                worst = (r, J);
-            }
-        }
-        if worst.0 >= 1.0 {
-            e.push(format!(
-                "sample_period = {T_s} s makes the discretised PI observer unstable: spectral radius \
-                 of I + T_s A is {:.6} >= 1 at J_hat = {:.4e} kg m^2 (continuous poles -1/T_f = {:.4} \
-                 1/s and the roots of J_hat s^2 + K_po s + K_io; forward Euler needs |1 + T_s lambda| < 1)",
-                worst.0,
-                worst.1,
-                -1.0 / p.T_f
-            ));
-        }
-        let song = p.song_estimator();
-        let r = song
-            .discrete_spectral_radius(T_s)
-            .map_err(|m| format!("Song filter at sample_period = {T_s} s: {m}"))?;
-        if r >= 1.0 {
-            e.push(format!(
-                "sample_period = {T_s} s makes the discretised Song filter unstable: spectral radius \
-                 of I + T_s A is {r:.6} >= 1 (omega_f = {} rad/s, zeta_f = {}; needs roughly \
-                 sample_period < 2 zeta_f / omega_f)",
-                p.omega_f, p.zeta_f
-            ));
-        }
-        if e.is_empty() {
-            Ok(())
-        } else {
-            Err(e.join("; "))
-        }
-    }
-}
 
 /// Inputs sampled at a sample instant.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -410,28 +99,45 @@ struct Evaluation {
     speed_error: f64,
 }
 
+/// The dynamic state of a [`Controller`]: everything that changes from sample to sample.
+/// The parameters (and the gains of every component) are not part of it: a controller is
+/// rebuilt from validated parameters plus this state ([`Controller::from_state`]), so a restored
+/// controller cannot carry parameters that disagree with its own.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerState {
+    /// PI observer: speed estimate ω̂_u [rad/s].
+    pub omega_hat: f64,
+    /// PI observer: integral part of the torque estimate [N m].
+    pub z: f64,
+    /// PI observer: low-passed speed of the inertia filter [rad/s].
+    pub x_f: f64,
+    /// Song's filter: low-passed speed [rad/s].
+    pub song_y: f64,
+    /// Song's filter: filtered acceleration [rad/s²].
+    pub song_alpha: f64,
+    /// Integral term of the tension PI law [V].
+    pub tension_integral: f64,
+    /// Integral term of the speed PI law [V].
+    pub speed_integral: f64,
+    /// Unwind voltage commanded at the previous sample (used by Song's formula) [V].
+    pub u_u_prev: f64,
+}
+
 /// The controller of Figs. 5 and 6: tension PI on the unwind drive fed by the PI observer, Song's
 /// formula or the load cell; speed PI on the rewind drive following `V_ref / R̂_r`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// Its components are built from its (validated) parameters; change parameters with
+/// [`Controller::new`], [`Controller::from_state`] or [`Controller::retune`].
+#[derive(Clone, Debug, PartialEq)]
 pub struct Controller {
-    /// The (validated) parameters the controller was built with. The components below were
-    /// built from them; to change parameters use [`Controller::new`] or
-    /// [`Controller::set_params`].
-    pub params: ControllerParams,
-    /// Speed reference.
-    pub profile: SpeedProfile,
-    /// Online radii and inertia.
-    pub radius: RadiusEstimator,
-    /// PI tension observer (always running).
-    pub observer: PiObserver,
-    /// Song's estimator (always running).
-    pub song: SongEstimator,
-    /// Tension PI law on the unwind drive (24).
-    pub tension_pi: PiController,
-    /// Speed PI law on the rewind drive (25).
-    pub speed_pi: PiController,
-    /// Unwind voltage commanded at the previous sample (used by Song's formula).
-    pub u_u_prev: f64,
+    params: ControllerParams,
+    profile: SpeedProfile,
+    radius: RadiusEstimator,
+    observer: PiObserver,
+    song: SongEstimator,
+    tension_pi: PiController,
+    speed_pi: PiController,
+    u_u_prev: f64,
 }
 
 impl Controller {
@@ -439,7 +145,14 @@ impl Controller {
     /// of all-zero inputs (call [`Controller::initialize`] with the real initial inputs).
     pub fn new(params: ControllerParams) -> Result<Controller, String> {
         params.validate()?;
-        let mut c = Controller {
+        let mut c = Controller::assemble(params);
+        c.initialize(&ControllerInputs::default());
+        Ok(c)
+    }
+
+    /// The components of `params` (validated by the caller), all with zero state.
+    fn assemble(params: ControllerParams) -> Controller {
+        Controller {
             profile: params.speed_profile(),
             radius: params.radius_estimator(),
             observer: params.pi_observer(),
@@ -448,12 +161,99 @@ impl Controller {
             speed_pi: PiController::new(params.K_ps, params.K_is, params.u_max),
             u_u_prev: 0.0,
             params,
-        };
-        c.initialize(&ControllerInputs::default());
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    /// The speed reference.
+    pub fn profile(&self) -> &SpeedProfile {
+        &self.profile
+    }
+
+    /// The online radius and inertia estimator.
+    pub fn radius(&self) -> &RadiusEstimator {
+        &self.radius
+    }
+
+    /// The PI tension observer (always running).
+    pub fn observer(&self) -> &PiObserver {
+        &self.observer
+    }
+
+    /// Song's estimator (always running).
+    pub fn song(&self) -> &SongEstimator {
+        &self.song
+    }
+
+    /// The tension PI law on the unwind drive (24).
+    pub fn tension_pi(&self) -> &PiController {
+        &self.tension_pi
+    }
+
+    /// The speed PI law on the rewind drive (25).
+    pub fn speed_pi(&self) -> &PiController {
+        &self.speed_pi
+    }
+
+    /// The dynamic state.
+    pub fn state(&self) -> ControllerState {
+        ControllerState {
+            omega_hat: self.observer.omega_hat,
+            z: self.observer.z,
+            x_f: self.observer.x_f,
+            song_y: self.song.y,
+            song_alpha: self.song.alpha,
+            tension_integral: self.tension_pi.integral,
+            speed_integral: self.speed_pi.integral,
+            u_u_prev: self.u_u_prev,
+        }
+    }
+
+    /// A controller of `params` (validated) in the dynamic state `state` (checked: finite, the
+    /// PI integrals and the remembered voltage within `±u_max`). The error names the field.
+    pub fn from_state(params: ControllerParams, state: &ControllerState) -> Result<Controller, String> {
+        params.validate()?;
+        let u_max = params.u_max;
+        let fields = [
+            ("omega_hat", state.omega_hat, f64::INFINITY),
+            ("z", state.z, f64::INFINITY),
+            ("x_f", state.x_f, f64::INFINITY),
+            ("song_y", state.song_y, f64::INFINITY),
+            ("song_alpha", state.song_alpha, f64::INFINITY),
+            ("tension_integral", state.tension_integral, u_max),
+            ("speed_integral", state.speed_integral, u_max),
+            ("u_u_prev", state.u_u_prev, u_max),
+        ];
+        for (name, x, limit) in fields {
+            if !x.is_finite() {
+                return Err(format!("controller state {name} = {x} is not finite"));
+            }
+            if x.abs() > limit {
+                return Err(format!("controller state {name} = {x} V is beyond u_max = {u_max} V"));
+            }
+        }
+        let mut c = Controller::assemble(params);
+        c.set_state(state);
         Ok(c)
     }
 
-    /// Replace the parameters (validated); the state is reset as by [`Controller::new`].
+    fn set_state(&mut self, s: &ControllerState) {
+        self.observer.omega_hat = s.omega_hat;
+        self.observer.z = s.z;
+        self.observer.x_f = s.x_f;
+        self.song.y = s.song_y;
+        self.song.alpha = s.song_alpha;
+        self.tension_pi.integral = s.tension_integral;
+        self.speed_pi.integral = s.speed_integral;
+        self.u_u_prev = s.u_u_prev;
+    }
+
+    /// Replace the parameters (validated; on error nothing changes) and restart at the static
+    /// equilibrium of all-zero inputs, as [`Controller::new`].
     pub fn set_params(&mut self, params: ControllerParams) -> Result<(), String> {
         *self = Controller::new(params)?;
         Ok(())

@@ -1,6 +1,7 @@
 //! The unified PI-type tension observer (MODEL.md §2, Fig. 4; Figs. 2 and 3 and Cases 1-3 are
 //! parameter choices), its gain procedure and its discretisation.
 
+use crate::numerics::spectral_radius;
 use nalgebra::{DMatrix, Matrix3};
 use serde::{Deserialize, Serialize};
 
@@ -25,24 +26,6 @@ pub fn coulomb_sign(omega: f64) -> f64 {
     } else {
         -1.0
     }
-}
-
-/// Spectral radius of a square matrix, computed from its real Schur form (nalgebra).
-/// Errors if an entry is not finite or the iteration does not converge.
-pub fn spectral_radius(m: &DMatrix<f64>) -> Result<f64, String> {
-    if !m.is_square() {
-        return Err("spectral radius of a non-square matrix".into());
-    }
-    if m.iter().any(|x| !x.is_finite()) {
-        return Err("matrix has a non-finite entry".into());
-    }
-    let schur = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 10_000)
-        .ok_or_else(|| "eigenvalue iteration did not converge".to_string())?;
-    Ok(schur
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max))
 }
 
 /// Unified PI observer (MODEL.md §2), inputs `ω_u` and the drive voltage `u_u`:
@@ -236,14 +219,6 @@ mod tests {
         let r = o.discrete_spectral_radius(0.04, 7.355e-4).unwrap();
         assert!((r - (0.04 / 0.015 - 1.0)).abs() < 1e-9, "{r}");
         assert!(r > 1.0);
-    }
-
-    #[test]
-    fn spectral_radius_rejects_non_finite() {
-        let m = DMatrix::from_row_slice(2, 2, &[1.0, f64::NAN, 0.0, 1.0]);
-        assert!(spectral_radius(&m).is_err());
-        let m = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
-        assert!((spectral_radius(&m).unwrap() - 1.0).abs() < 1e-12);
     }
 
     #[test]

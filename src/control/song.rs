@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, Matrix2};
 use serde::{Deserialize, Serialize};
 
-use super::observer::spectral_radius;
+use crate::numerics::spectral_radius;
 
 /// `t̂ = (K_u u_u + Ĵ_u α̂_u) / R̂_u`, `α̂_u(s) = ω_f² s / (s² + 2 ζ_f ω_f s + ω_f²) · ω_u(s)`.
 ///

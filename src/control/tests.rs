@@ -1,7 +1,9 @@
 //! Controller-level tests against MODEL.md §2-§5.
 
 use super::*;
+use crate::G0;
 use nalgebra::{Complex, DMatrix, DVector, Matrix3};
+use std::f64::consts::PI;
 
 const T_REF: f64 = 0.5 * G0; // 4.903 N
 
@@ -824,35 +826,36 @@ fn initial_voltage_beyond_the_limit_is_clamped() {
 fn validate_names_parameter_and_bound() {
     type Edit = fn(&mut ControllerParams);
     let cases: Vec<(Edit, &str)> = vec![
-        (|p| p.sample_period = 0.0, "sample_period = 0 must be > 0"),
+        (|p| p.sample_period = 0.0, "sample_period = 0 s must be > 0 s"),
         (
             |p| p.sample_period = f64::NAN,
-            "sample_period = NaN must be finite",
+            "sample_period = NaN s must be finite",
         ),
-        (|p| p.K_pt = -1.0, "K_pt = -1 must be >= 0"),
-        (|p| p.K_it = f64::INFINITY, "K_it = inf must be finite"),
+        (|p| p.K_pt = -1.0, "K_pt = -1 V/N must be >= 0 V/N"),
+        (|p| p.K_it = f64::INFINITY, "K_it = inf V/(N.s) must be finite"),
         (|p| p.K_ps = f64::NAN, "K_ps"),
-        (|p| p.K_is = -2.0, "K_is = -2 must be >= 0"),
-        (|p| p.K_po = 0.0, "K_po = 0 must be > 0"),
-        (|p| p.K_io = -1.0, "K_io = -1 must be > 0"),
-        (|p| p.T_f = 0.0, "T_f = 0 must be > 0"),
-        (|p| p.omega_f = -1.0, "omega_f = -1 must be > 0"),
+        (|p| p.K_is = -2.0, "K_is = -2 V/rad must be >= 0 V/rad"),
+        (|p| p.K_po = 0.0, "K_po = 0 N.m.s/rad must be > 0 N.m.s/rad"),
+        (|p| p.K_io = -1.0, "K_io = -1 N.m/rad must be > 0 N.m/rad"),
+        (|p| p.T_f = 0.0, "T_f = 0 s must be > 0 s"),
+        (|p| p.omega_f = -1.0, "omega_f = -1 rad/s must be > 0 rad/s"),
         (|p| p.zeta_f = 0.0, "zeta_f = 0 must be > 0"),
-        (|p| p.b_hat = -1e-4, "b_hat = -0.0001 must be >= 0"),
+        (|p| p.b_hat = -1e-4, "b_hat = -0.0001 N.m.s/rad must be >= 0 N.m.s/rad"),
         (|p| p.C_hat = f64::NAN, "C_hat"),
-        (|p| p.R_core = 0.0, "R_core = 0 must be > 0"),
-        (|p| p.R_u0 = 0.01, "R_u0 = 0.01 must be > R_core = 0.0125"),
-        (|p| p.R_r0 = 0.0, "R_r0 = 0 must be >= R_core = 0.0125 m"),
-        (|p| p.h = -1e-6, "h = -0.000001 must be >= 0"),
-        (|p| p.J_fix_u = 0.0, "J_fix_u = 0 must be > 0"),
-        (|p| p.rho = -1.0, "rho = -1 must be >= 0"),
-        (|p| p.w = f64::NEG_INFINITY, "w = -inf must be finite"),
-        (|p| p.K_u = 0.0, "K_u = 0 must be > 0"),
-        (|p| p.K_r = -0.1, "K_r = -0.1 must be > 0"),
-        (|p| p.u_max = 0.0, "u_max = 0 must be > 0"),
-        (|p| p.t_hold = -1.0, "t_hold = -1 must be >= 0"),
-        (|p| p.accel = -0.7, "accel = -0.7 must be >= 0"),
-        (|p| p.v_final = -3.5, "v_final = -3.5 must be >= 0"),
+        (|p| p.R_core = 0.0, "R_core = 0 m must be > 0 m"),
+        (|p| p.R_u0 = 0.01, "R_u0 = 0.01 m must be > R_core = 0.0125 m"),
+        (|p| p.R_r0 = 0.0, "R_r0 = 0 m must be > 0 m"),
+        (|p| p.R_r0 = 0.01, "R_r0 = 0.01 m must be >= R_core = 0.0125 m"),
+        (|p| p.h = -1e-6, "h = -0.000001 m must be >= 0 m"),
+        (|p| p.J_fix_u = 0.0, "J_fix_u = 0 kg.m2 must be > 0 kg.m2"),
+        (|p| p.rho = -1.0, "rho = -1 kg/m3 must be >= 0 kg/m3"),
+        (|p| p.w = f64::NEG_INFINITY, "w = -inf m must be finite"),
+        (|p| p.K_u = 0.0, "K_u = 0 N.m/V must be > 0 N.m/V"),
+        (|p| p.K_r = -0.1, "K_r = -0.1 N.m/V must be > 0 N.m/V"),
+        (|p| p.u_max = 0.0, "u_max = 0 V must be > 0 V"),
+        (|p| p.t_hold = -1.0, "t_hold = -1 s must be >= 0 s"),
+        (|p| p.accel = -0.7, "accel = -0.7 m/s2 must be >= 0 m/s2"),
+        (|p| p.v_final = -3.5, "v_final = -3.5 m/s must be >= 0 m/s"),
         // unstable discretisations: T_s > 2 T_f for the observer (Song still stable) ...
         (
             |p| {
@@ -928,118 +931,31 @@ fn feedback_from_integer() {
 }
 
 #[test]
-fn controller_state_round_trips_through_serde() {
+fn controller_state_round_trips_through_from_state() {
     let mut c = Controller::new(ControllerParams::default()).unwrap();
     let inp = rest_inputs(T_REF);
     c.initialize(&inp);
-    let moving = ControllerInputs {
-        omega_u: 2.0,
-        omega_r: 5.0,
-        ..inp
-    };
+    let moving = ControllerInputs { omega_u: 2.0, omega_r: 5.0, ..inp };
     for k in 0..2100u64 {
         c.sample(k, &moving);
     }
-    // postcard (the FMU state format) is bit-exact for f64
-    let bytes = postcard::to_allocvec(&c).unwrap();
-    let d: Controller = postcard::from_bytes(&bytes).unwrap();
+    // the dynamic state plus the parameters rebuild the same controller, through postcard
+    // (the FMU state format, bit-exact for f64)
+    let bytes = postcard::to_allocvec(&c.state()).unwrap();
+    let s: ControllerState = postcard::from_bytes(&bytes).unwrap();
+    let d = Controller::from_state(c.params().clone(), &s).unwrap();
     assert_eq!(c, d);
     assert_eq!(c.outputs(2100, &moving), d.outputs(2100, &moving));
+    // a state the controller cannot reach is refused, naming the field
+    let bad = ControllerState { tension_integral: 11.0, ..s };
+    assert!(Controller::from_state(c.params().clone(), &bad).unwrap_err().contains("tension_integral"));
+    let bad = ControllerState { z: f64::NAN, ..s };
+    assert!(Controller::from_state(c.params().clone(), &bad).unwrap_err().contains("z = NaN"));
 }
 
 // ---------------------------------------------------------------------------------------------
-// Closed loop with a minimal rig model (MODEL.md §1) against the §5 reference table
+// Closed loop with the plant of crate::plant against the docs/model.md §5 reference table
 // ---------------------------------------------------------------------------------------------
-
-/// Minimal plant of MODEL.md §1 (Karnopp friction, J dω/dt form, no eccentricity), RK4.
-#[derive(Clone, Copy)]
-struct MiniRig {
-    t: f64,
-    w_u: f64,
-    w_r: f64,
-    th_u: f64,
-    th_r: f64,
-}
-
-impl MiniRig {
-    const EPS_W: f64 = 1e-6;
-
-    fn radii(&self) -> (f64, f64) {
-        let h = 40e-6 / (2.0 * PI);
-        (0.035 - h * self.th_u, 0.0125 + h * self.th_r)
-    }
-
-    fn inertia(R: f64) -> f64 {
-        ControllerParams::default().radius_estimator().inertia(R)
-    }
-
-    /// Whether each roll is stuck at the start of the step (Karnopp), given the voltages.
-    fn stuck(&self, u_u: f64, u_r: f64) -> (bool, bool) {
-        let (R_u, R_r) = self.radii();
-        let K = 0.01 * G0;
-        let ext_u = R_u * self.t - K * u_u;
-        let ext_r = K * u_r - R_r * self.t;
-        (
-            self.w_u.abs() < Self::EPS_W && ext_u.abs() <= C_FRICTION,
-            self.w_r.abs() < Self::EPS_W && ext_r.abs() <= C_FRICTION,
-        )
-    }
-
-    fn deriv(&self, u_u: f64, u_r: f64, stuck: (bool, bool)) -> [f64; 5] {
-        let (R_u, R_r) = self.radii();
-        let K = 0.01 * G0;
-        let fric = |w: f64, ext: f64| {
-            let sgn = if w.abs() < Self::EPS_W {
-                ext.signum()
-            } else {
-                w.signum()
-            };
-            B_FRICTION * w + C_FRICTION * sgn
-        };
-        let ext_u = R_u * self.t - K * u_u;
-        let ext_r = K * u_r - R_r * self.t;
-        let a_u = if stuck.0 {
-            0.0
-        } else {
-            (ext_u - fric(self.w_u, ext_u)) / Self::inertia(R_u)
-        };
-        let a_r = if stuck.1 {
-            0.0
-        } else {
-            (ext_r - fric(self.w_r, ext_r)) / Self::inertia(R_r)
-        };
-        let (V_u, V_r) = (R_u * self.w_u, R_r * self.w_r);
-        let mut dt = K_WEB * (V_r - V_u) - self.t * V_r / L_WEB;
-        if self.t <= 0.0 && dt < 0.0 {
-            dt = 0.0;
-        }
-        [dt, a_u, a_r, self.w_u, self.w_r]
-    }
-
-    fn step(&mut self, h: f64, u_u: f64, u_r: f64) {
-        let st = self.stuck(u_u, u_r);
-        if st.0 {
-            self.w_u = 0.0;
-        }
-        if st.1 {
-            self.w_r = 0.0;
-        }
-        let add = |s: &MiniRig, d: [f64; 5], c: f64| MiniRig {
-            t: s.t + c * d[0],
-            w_u: s.w_u + c * d[1],
-            w_r: s.w_r + c * d[2],
-            th_u: s.th_u + c * d[3],
-            th_r: s.th_r + c * d[4],
-        };
-        let k1 = self.deriv(u_u, u_r, st);
-        let k2 = add(self, k1, h / 2.0).deriv(u_u, u_r, st);
-        let k3 = add(self, k2, h / 2.0).deriv(u_u, u_r, st);
-        let k4 = add(self, k3, h).deriv(u_u, u_r, st);
-        let d = [0, 1, 2, 3, 4].map(|i| (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0);
-        *self = add(self, d, h);
-        self.t = self.t.max(0.0);
-    }
-}
 
 /// Tension in kgf at 1.9, 4.5, 6.9, 9.9 s.
 fn closed_loop(p: ControllerParams) -> [f64; 4] {
@@ -1051,35 +967,30 @@ fn closed_loop(p: ControllerParams) -> [f64; 4] {
     } else {
         T_REF + (C_FRICTION - C_hat) / 0.035
     };
-    let mut rig = MiniRig {
-        t: t0,
-        w_u: 0.0,
-        w_r: 0.0,
-        th_u: 0.0,
-        th_r: 0.0,
+    let mut plant = crate::plant::Plant::new(crate::plant::PlantParams { tension_0: t0, ..Default::default() }).unwrap();
+    let read = |pl: &crate::plant::Plant| {
+        let y = pl.outputs();
+        ControllerInputs {
+            omega_u: y.omega_u,
+            omega_r: y.omega_r,
+            theta_u: y.theta_u,
+            theta_r: y.theta_r,
+            tension_meas: y.tension,
+            tension_ref: T_REF,
+        }
     };
-    let read = |r: &MiniRig| ControllerInputs {
-        omega_u: r.w_u,
-        omega_r: r.w_r,
-        theta_u: r.th_u,
-        theta_r: r.th_r,
-        tension_meas: r.t,
-        tension_ref: T_REF,
-    };
-    c.initialize(&read(&rig));
+    c.initialize(&read(&plant));
     let mut out = [0.0; 4];
     for k in 0..10_000u64 {
         for (i, kk) in [1900u64, 4500, 6900, 9900].iter().enumerate() {
             if k == *kk {
-                out[i] = rig.t / G0;
+                out[i] = plant.outputs().tension / G0;
             }
         }
-        let inp = read(&rig);
+        let inp = read(&plant);
         let y = c.outputs(k, &inp);
         c.sample(k, &inp);
-        for _ in 0..10 {
-            rig.step(1e-4, y.u_u, y.u_r);
-        }
+        plant.advance(y.u_u, y.u_r, 1e-3).unwrap();
     }
     out
 }

@@ -12,6 +12,7 @@
 //! importer exactly as a host would) or through the Rust plant model directly.
 
 use super::params::FrictionIdSpec;
+use crate::params::{ParamSet, Scalar};
 use crate::plant::{Plant, PlantParams, PlantState};
 use serde::Serialize;
 use std::path::Path;
@@ -136,9 +137,9 @@ pub fn identify_plant(params: &PlantParams, spec: &FrictionIdSpec) -> Result<Fri
     )
 }
 
-/// Identification through `WebPlant.fmu`: every `PlantParams` field that the FMU exposes as a
-/// variable of the same name is set from `params` (so the "true" values are known), then
-/// `web_attached = false`.
+/// Identification through `WebPlant.fmu`: every row of the plant's parameter table that the FMU
+/// exposes as a parameter of the same name is set from `params`, with its type (so the "true"
+/// values are known), then `web_attached = false`.
 pub fn identify_fmu(fmu: &Path, params: &PlantParams, spec: &FrictionIdSpec) -> Result<FrictionId, String> {
     use fmi::fmi2::import::Fmi2Import;
     use fmi::fmi2::instance::{CoSimulation, Common};
@@ -163,24 +164,18 @@ pub fn identify_fmu(fmu: &Path, params: &PlantParams, spec: &FrictionIdSpec) -> 
     let mut p = params.clone();
     p.web_attached = false;
     p.tension_0 = 0.0;
-    let map = serde_json::to_value(&p).map_err(|e| e.to_string())?;
-    let obj = map.as_object().ok_or("PlantParams did not serialise to a map")?;
-    for (name, value) in obj {
+    for (def, value) in PlantParams::table().iter().zip(p.to_scalars()) {
+        let name = def.name;
         let Ok(var) = md.model_variable_by_name(name) else { continue };
-        if !matches!(
-            var.causality,
-            fmi::fmi2::schema::Causality::Parameter
-        ) {
+        if !matches!(var.causality, fmi::fmi2::schema::Causality::Parameter) {
             continue;
         }
         let r = var.value_reference;
+        let what = format!("set {name}");
         match value {
-            serde_json::Value::Bool(bv) => ok(&format!("set {name}"), inst.set_boolean(&[r], &[*bv as i32]))?,
-            serde_json::Value::Number(n) => {
-                let x = n.as_f64().ok_or_else(|| format!("{name} is not a number"))?;
-                ok(&format!("set {name}"), inst.set_real(&[r], &[x]))?
-            }
-            _ => {}
+            Scalar::Real(x) => ok(&what, inst.set_real(&[r], &[x]))?,
+            Scalar::Integer(i) => ok(&what, inst.set_integer(&[r], &[i]))?,
+            Scalar::Boolean(b) => ok(&what, inst.set_boolean(&[r], &[b as i32]))?,
         }
     }
     ok("setup_experiment", inst.setup_experiment(None, 0.0, None))?;

@@ -1,39 +1,35 @@
-//! One FMU instance: the FMI 2.0 Co-Simulation state machine, checked get/set,
-//! logging through the host's callback, and FMU-state save/restore/serialization.
+//! One FMU instance: the FMI 2.0 Co-Simulation state machine, checked get/set, logging
+//! through the host's callback, and FMU-state save/restore/serialization.
 //!
-//! Everything here is plain safe Rust on an `Instance<M>`; the raw C ABI in
-//! [`super::abi`] only converts pointers and catches panics.
+//! Everything here is safe Rust on an `Instance<M>`; the C ABI in [`super::abi`] only
+//! converts pointers and catches panics.
 
 use super::modeldesc;
-use super::vars::{Causality, SetPhase, Value, Values, VarDef, VarType};
-use super::{Category, Model};
+use super::vars::{check_bounds, Causality, SetPhase, Value, Values, VarDef, VarType};
+use super::{Category, Model, ModelError, Status};
 use fmi_sys::fmi2 as sys;
 use serde::{Deserialize, Serialize};
 use std::ffi::CString;
 
-/// fmi2Status, as a Rust enum.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-#[repr(u32)]
-pub enum Status {
-    Ok = sys::fmi2Status_fmi2OK,
-    Warning = sys::fmi2Status_fmi2Warning,
-    Discard = sys::fmi2Status_fmi2Discard,
-    Error = sys::fmi2Status_fmi2Error,
-    Fatal = sys::fmi2Status_fmi2Fatal,
-}
-
 /// The states of the FMI 2.0 Co-Simulation state machine (FMI 2.0 §4.2.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Phase {
+    /// After `fmi2Instantiate` or `fmi2Reset`.
     Instantiated,
+    /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
     InitializationMode,
+    /// Ready for `fmi2DoStep`.
     StepComplete,
+    /// After `fmi2Terminate`.
     Terminated,
+    /// After a failed `fmi2DoStep`: values may be read, the instance reset or freed.
     Error,
+    /// After an internal error: only `fmi2FreeInstance` is allowed.
     Fatal,
 }
 
 impl Phase {
+    /// The state's name in messages.
     pub fn name(self) -> &'static str {
         match self {
             Phase::Instantiated => "Instantiated",
@@ -47,21 +43,37 @@ impl Phase {
 }
 
 /// The host's logger and the enabled categories.
-pub struct Logger {
-    pub callback: sys::fmi2CallbackLogger,
-    pub env: sys::fmi2ComponentEnvironment,
-    pub instance_name: CString,
-    pub logging_on: bool,
-    pub enabled: [bool; 5],
+pub(crate) struct Logger {
+    callback: sys::fmi2CallbackLogger,
+    env: sys::fmi2ComponentEnvironment,
+    instance_name: CString,
+    logging_on: bool,
+    enabled: [bool; 5],
 }
 
 impl Logger {
-    /// Sends one message. Errors, fatal errors and warnings are always reported (a host
-    /// that sees `fmi2Error` must be able to learn why); events and call traces only when
+    /// The logger of `fmi2Instantiate`'s arguments.
+    pub(crate) fn new(
+        callback: sys::fmi2CallbackLogger,
+        env: sys::fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Logger {
+        Logger {
+            callback,
+            env,
+            instance_name: CString::new(instance_name.replace('\0', " ")).unwrap_or_default(),
+            logging_on,
+            enabled: [logging_on; 5],
+        }
+    }
+
+    /// Sends one message. Errors, fatal errors and warnings are always reported (a host that
+    /// sees `fmi2Error` must be able to learn why); events and call traces only when
     /// `loggingOn` and their category is enabled.
-    pub fn log(&self, status: Status, cat: Category, msg: &str) {
+    pub(crate) fn log(&self, status: Status, cat: Category, msg: &str) {
         let always = matches!(cat, Category::Error | Category::Fatal | Category::Warning);
-        if !(always || self.logging_on && self.enabled[cat.index()]) {
+        if !(always || self.wants(cat)) {
             return;
         }
         let Some(cb) = self.callback else { return };
@@ -73,26 +85,29 @@ impl Logger {
         // that outlive the call, as FMI 2.0 §2.1.5 specifies.
         unsafe { cb(self.env, self.instance_name.as_ptr(), status as sys::fmi2Status, ccat.as_ptr(), cmsg.as_ptr()) };
     }
+
+    fn wants(&self, cat: Category) -> bool {
+        self.logging_on && self.enabled[cat.index()]
+    }
 }
 
-/// What `fmi2GetFMUstate` captures: everything but the host's callbacks.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(bound = "M: Model")]
-pub struct Snapshot<M: Model> {
-    pub phase: Phase,
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
-    pub values: Values,
-    pub model: Option<M>,
-    pub outputs_stale: bool,
+/// An instance's data: everything `fmi2GetFMUstate` captures (all but the host's callbacks).
+#[derive(Clone, Debug)]
+pub(crate) struct InstanceData<M: Model> {
+    phase: Phase,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    values: Values,
+    model: Option<M>,
+    outputs_stale: bool,
 }
 
-impl<M: Model> Snapshot<M> {
+impl<M: Model> InstanceData<M> {
     /// The data of a freshly instantiated (or reset) instance: start values, default start time.
     fn fresh() -> Self {
         let info = M::info();
-        Snapshot {
+        InstanceData {
             phase: Phase::Instantiated,
             time: info.default_start,
             start_time: info.default_start,
@@ -104,49 +119,100 @@ impl<M: Model> Snapshot<M> {
     }
 }
 
-const INSTANCE_MAGIC: u64 = 0x5745_4254_454e_5331; // "WEBTENS1"
-const STATE_MAGIC: &[u8; 8] = b"WEBTFMU\x01";
+/// What `fmi2SerializeFMUstate` writes: the instance data with the model's dynamic state in
+/// place of the model (which is rebuilt, checked, from the values).
+#[derive(Serialize, Deserialize)]
+#[serde(bound = "M: Model")]
+struct Serialized<M: Model> {
+    phase: Phase,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    values: Values,
+    model: Option<M::State>,
+}
 
-/// One instance of model `M`.
+const STATE_MAGIC: &[u8; 8] = b"WEBTFMU\x02";
+
+/// Relative tolerance (of the step) for comparing the host's communication point with the
+/// instance's time; the absolute floor is a few units in the last place of the time.
+pub(crate) const TIME_STEP_RTOL: f64 = 1e-6;
+/// Units in the last place of the time that a communication point may differ by.
+pub(crate) const TIME_ULPS: f64 = 4.0;
+
+/// The distance between `t` and the next larger double.
+fn ulp(t: f64) -> f64 {
+    let a = t.abs();
+    if a == 0.0 {
+        f64::MIN_POSITIVE
+    } else {
+        f64::from_bits(a.to_bits() + 1) - a
+    }
+}
+
+/// One instance of model `M`. `#[repr(C)]` with the magic first, so the ABI can check a
+/// handle by reading one `u64` before it uses the rest.
+#[repr(C)]
 pub struct Instance<M: Model> {
     magic: u64,
-    pub logger: Logger,
-    pub data: Snapshot<M>,
-    /// FMU states handed out to the host and not yet freed (addresses of `Box<Snapshot<M>>`).
-    saved: Vec<*mut Snapshot<M>>,
+    logger: Logger,
+    live: InstanceData<M>,
+    /// FMU states handed out to the host and not yet freed; the host's handle is the address
+    /// of the boxed data, compared (never dereferenced) to find it.
+    saved: Vec<Box<InstanceData<M>>>,
     events: Vec<String>,
     guid: String,
 }
 
-/// Relative tolerance for comparing the host's communication point with the instance's time.
-const TIME_RTOL: f64 = 1e-9;
+/// An FMU-state handle as the host holds it.
+pub(crate) type StateHandle = sys::fmi2FMUstate;
 
 impl<M: Model> Instance<M> {
     /// `fmi2Instantiate` minus the pointer handling: checks the GUID and the FMU type.
-    pub fn new(logger: Logger, fmu_type: sys::fmi2Type, guid: &str) -> Result<Self, (Logger, String)> {
+    pub(crate) fn new(logger: Logger, fmu_type: sys::fmi2Type, guid: &str) -> Result<Self, (Logger, String)> {
         let info = M::info();
         let own = match modeldesc::guid(info, M::variables()) {
             Ok(g) => g,
             Err(e) => return Err((logger, format!("fmi2Instantiate: invalid variable table: {e}"))),
         };
         if fmu_type != sys::fmi2Type_fmi2CoSimulation {
-            return Err((logger, format!("fmi2Instantiate: {} supports only fmi2CoSimulation (fmuType {fmu_type} requested)", info.model_identifier)));
+            return Err((
+                logger,
+                format!(
+                    "fmi2Instantiate: {} supports only fmi2CoSimulation (fmuType {fmu_type} requested)",
+                    info.model_identifier
+                ),
+            ));
         }
         if guid != own {
-            return Err((logger, format!("fmi2Instantiate: GUID {guid} does not match {own} of this {} binary (modelDescription.xml from another build?)", info.model_identifier)));
+            return Err((
+                logger,
+                format!(
+                    "fmi2Instantiate: GUID {guid} does not match {own} of this {} binary (modelDescription.xml from another build?)",
+                    info.model_identifier
+                ),
+            ));
         }
-        Ok(Instance {
-            magic: INSTANCE_MAGIC,
-            logger,
-            data: Snapshot::fresh(),
-            saved: Vec::new(),
-            events: Vec::new(),
-            guid: own,
-        })
+        Ok(Instance { magic: M::MAGIC, logger, live: InstanceData::fresh(), saved: Vec::new(), events: Vec::new(), guid: own })
     }
 
-    pub fn is_valid(&self) -> bool {
-        self.magic == INSTANCE_MAGIC
+    /// Marks the instance as dead (just before it is freed), so a stale handle to memory that
+    /// was not reused is refused.
+    pub(crate) fn invalidate(&mut self) {
+        self.magic = 0;
+    }
+
+    pub(crate) fn phase(&self) -> Phase {
+        self.live.phase
+    }
+
+    pub(crate) fn logger(&self) -> &Logger {
+        &self.logger
+    }
+
+    /// Marks the instance unusable after an internal error.
+    pub(crate) fn set_fatal(&mut self) {
+        self.live.phase = Phase::Fatal;
     }
 
     fn vars() -> &'static [VarDef] {
@@ -154,51 +220,67 @@ impl<M: Model> Instance<M> {
     }
 
     /// Logs an error and returns `Status::Error`.
-    pub fn error(&self, msg: impl AsRef<str>) -> Status {
+    pub(crate) fn error(&self, msg: impl AsRef<str>) -> Status {
         self.logger.log(Status::Error, Category::Error, msg.as_ref());
         Status::Error
     }
 
+    /// Logs a model's refusal with its status and returns that status.
+    fn refuse(&self, e: &ModelError, context: &str) -> Status {
+        let cat = match e.status {
+            Status::Fatal => Category::Fatal,
+            Status::Discard | Status::Warning => Category::Warning,
+            _ => Category::Error,
+        };
+        self.logger.log(e.status, cat, &format!("{context}: {}", e.message));
+        e.status
+    }
+
     /// Logs the call under `logAll`.
-    pub fn trace(&self, f: impl FnOnce() -> String) {
-        if self.logger.logging_on && self.logger.enabled[Category::All.index()] {
+    pub(crate) fn trace(&self, f: impl FnOnce() -> String) {
+        if self.logger.wants(Category::All) {
             self.logger.log(Status::Ok, Category::All, &f());
         }
     }
 
     /// Returns `Err(Status::Error)` (logged) unless the instance is in one of `allowed`.
-    pub fn require(&self, func: &str, allowed: &[Phase]) -> Result<(), Status> {
-        if allowed.contains(&self.data.phase) {
+    pub(crate) fn require(&self, func: &str, allowed: &[Phase]) -> Result<(), Status> {
+        if allowed.contains(&self.live.phase) {
             Ok(())
         } else {
             let names: Vec<&str> = allowed.iter().map(|p| p.name()).collect();
             Err(self.error(format!(
                 "{func}: not allowed in state {} (allowed in: {})",
-                self.data.phase.name(),
+                self.live.phase.name(),
                 names.join(", ")
             )))
         }
     }
 
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
+    pub(crate) fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
         if categories.is_empty() {
             self.logger.enabled = [on; 5];
         } else {
+            let mut enabled = self.logger.enabled;
             for c in categories {
                 match Category::ALL.iter().find(|k| k.name() == c) {
-                    Some(k) => self.logger.enabled[k.index()] = on,
+                    Some(k) => enabled[k.index()] = on,
                     None => {
                         let names: Vec<&str> = Category::ALL.iter().map(|k| k.name()).collect();
-                        return self.error(format!("fmi2SetDebugLogging: unknown log category \"{c}\" (known: {})", names.join(", ")));
+                        return self.error(format!(
+                            "fmi2SetDebugLogging: unknown log category \"{c}\" (known: {})",
+                            names.join(", ")
+                        ));
                     }
                 }
             }
+            self.logger.enabled = enabled;
         }
         self.logger.logging_on = on || self.logger.enabled.iter().any(|&e| e);
         Status::Ok
     }
 
-    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
+    pub(crate) fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
         if let Err(s) = self.require("fmi2SetupExperiment", &[Phase::Instantiated]) {
             return s;
         }
@@ -212,71 +294,74 @@ impl<M: Model> Instance<M> {
         }
         if let Some(s) = stop {
             if !s.is_finite() || s < start {
-                return self.error(format!("fmi2SetupExperiment: stopTime = {s} must be finite and >= startTime = {start}"));
+                return self
+                    .error(format!("fmi2SetupExperiment: stopTime = {s} must be finite and >= startTime = {start}"));
             }
         }
-        self.data.start_time = start;
-        self.data.time = start;
-        self.data.stop_time = stop;
+        self.live.start_time = start;
+        self.live.time = start;
+        self.live.stop_time = stop;
         Status::Ok
     }
 
-    pub fn enter_initialization_mode(&mut self) -> Status {
+    pub(crate) fn enter_initialization_mode(&mut self) -> Status {
         if let Err(s) = self.require("fmi2EnterInitializationMode", &[Phase::Instantiated]) {
             return s;
         }
-        self.data.phase = Phase::InitializationMode;
-        self.data.outputs_stale = true;
+        self.live.phase = Phase::InitializationMode;
+        self.live.outputs_stale = true;
         Status::Ok
     }
 
-    pub fn exit_initialization_mode(&mut self) -> Status {
-        if let Err(s) = self.require("fmi2ExitInitializationMode", &[Phase::InitializationMode]) {
+    pub(crate) fn exit_initialization_mode(&mut self) -> Status {
+        const FUNC: &str = "fmi2ExitInitializationMode";
+        if let Err(s) = self.require(FUNC, &[Phase::InitializationMode]) {
             return s;
         }
-        match M::setup(&self.data.values, self.data.start_time) {
+        match M::setup(&self.live.values, self.live.start_time) {
             Ok(m) => {
-                self.data.model = Some(m);
-                self.data.outputs_stale = true;
+                self.live.model = Some(m);
+                self.live.phase = Phase::StepComplete;
+                self.live.time = self.live.start_time;
+                self.live.outputs_stale = true;
                 if let Err(e) = self.refresh_outputs() {
-                    self.data.model = None;
-                    return self.error(format!("fmi2ExitInitializationMode: {e}"));
+                    self.live.model = None;
+                    self.live.phase = Phase::InitializationMode;
+                    return self.refuse(&e, FUNC);
                 }
-                self.data.phase = Phase::StepComplete;
-                self.data.time = self.data.start_time;
                 let name = M::info().model_identifier;
-                self.logger.log(Status::Ok, Category::Events, &format!("{name} initialized at t = {} s", self.data.time));
+                self.logger.log(Status::Ok, Category::Events, &format!("{name} initialized at t = {} s", self.live.time));
                 Status::Ok
             }
-            Err(e) => self.error(format!("fmi2ExitInitializationMode: {e}")),
+            Err(e) => self.refuse(&e, FUNC),
         }
     }
 
-    pub fn terminate(&mut self) -> Status {
+    pub(crate) fn terminate(&mut self) -> Status {
         if let Err(s) = self.require("fmi2Terminate", &[Phase::StepComplete]) {
             return s;
         }
-        self.data.phase = Phase::Terminated;
+        self.live.phase = Phase::Terminated;
         Status::Ok
     }
 
-    pub fn reset(&mut self) -> Status {
+    pub(crate) fn reset(&mut self) -> Status {
         if let Err(s) = self.require(
             "fmi2Reset",
             &[Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete, Phase::Terminated, Phase::Error],
         ) {
             return s;
         }
-        self.data = Snapshot::fresh();
+        self.live = InstanceData::fresh();
         Status::Ok
     }
 
     /// Recomputes the outputs if inputs or parameters changed since they were computed.
-    fn refresh_outputs(&mut self) -> Result<(), String> {
-        if !self.data.outputs_stale {
+    fn refresh_outputs(&mut self) -> Result<(), ModelError> {
+        if !self.live.outputs_stale {
             return Ok(());
         }
-        let d = &mut self.data;
+        let d = &mut self.live;
         match d.phase {
             Phase::InitializationMode => {
                 // Outputs during initialization: from a model set up with the current values.
@@ -309,34 +394,40 @@ impl<M: Model> Instance<M> {
     }
 
     /// `fmi2Get{Real,Integer,Boolean,String}`: reads `vrs` into `out` via `read`.
-    pub fn get<T>(&mut self, func: &str, ty: VarType, vrs: &[u32], out: &mut [T], read: impl Fn(&Value) -> T) -> Status {
-        if let Err(s) = self.require(func, &[Phase::InitializationMode, Phase::StepComplete, Phase::Terminated, Phase::Error]) {
+    pub(crate) fn get<T>(&mut self, func: &str, ty: VarType, vrs: &[u32], out: &mut [T], read: impl Fn(&Value) -> T) -> Status {
+        if let Err(s) =
+            self.require(func, &[Phase::InitializationMode, Phase::StepComplete, Phase::Terminated, Phase::Error])
+        {
             return s;
         }
-        let mut idx = Vec::with_capacity(vrs.len());
+        let mut needs_outputs = false;
         for &vr in vrs {
             match self.check_vr(func, vr, ty) {
-                Ok(i) => idx.push(i),
+                Ok(i) => {
+                    needs_outputs |= matches!(Self::vars()[i].causality, Causality::Output | Causality::CalculatedParameter)
+                }
                 Err(s) => return s,
             }
         }
-        let vars = Self::vars();
-        let needs_outputs = idx.iter().any(|&i| matches!(vars[i].causality, Causality::Output | Causality::CalculatedParameter));
         if needs_outputs {
             if let Err(e) = self.refresh_outputs() {
-                return self.error(format!("{func}: cannot compute the outputs: {e}"));
+                return self.refuse(&e, &format!("{func}: cannot compute the outputs"));
             }
         }
-        for (o, &i) in out.iter_mut().zip(&idx) {
-            *o = read(&self.data.values.0[i]);
+        // the host's arrays hold as many elements as value references (FMI 2.0 §2.1.7)
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            if let Some(v) = self.live.values.get(vr as usize) {
+                *o = read(v);
+            }
         }
         Status::Ok
     }
 
     /// `fmi2Set{Real,Integer,Boolean,String}`: all values are checked before any is written,
-    /// so a rejected call changes nothing.
-    pub fn set(&mut self, func: &str, ty: VarType, vrs: &[u32], vals: Vec<Value>) -> Status {
-        let phase = match self.data.phase {
+    /// so a rejected call changes nothing. Tunable parameters set between steps are handed to
+    /// the model ([`Model::retune`]) before they are kept.
+    pub(crate) fn set(&mut self, func: &str, ty: VarType, vrs: &[u32], vals: Vec<Value>) -> Status {
+        let phase = match self.live.phase {
             Phase::Instantiated => SetPhase::BeforeInit,
             Phase::InitializationMode => SetPhase::Init,
             Phase::StepComplete => SetPhase::Stepping,
@@ -347,6 +438,7 @@ impl<M: Model> Instance<M> {
         };
         let vars = Self::vars();
         let mut idx = Vec::with_capacity(vrs.len());
+        let mut retune = false;
         for (&vr, val) in vrs.iter().zip(&vals) {
             let i = match self.check_vr(func, vr, ty) {
                 Ok(i) => i,
@@ -359,7 +451,7 @@ impl<M: Model> Instance<M> {
                     v.name,
                     v.causality.as_str(),
                     v.variability.as_str(),
-                    self.data.phase.name()
+                    self.live.phase.name()
                 ));
             }
             let x = match val {
@@ -368,52 +460,71 @@ impl<M: Model> Instance<M> {
                 _ => None,
             };
             if let Some(x) = x {
-                if !x.is_finite() {
-                    return self.error(format!("{func}: \"{}\" = {x} is not a finite number", v.name));
-                }
-                let unit = v.unit.map(|u| format!(" {u}")).unwrap_or_default();
-                if let Some(min) = v.min {
-                    if x < min {
-                        return self.error(format!("{func}: \"{}\" = {x}{unit} is below its minimum {min}{unit}", v.name));
-                    }
-                }
-                if let Some(max) = v.max {
-                    if x > max {
-                        return self.error(format!("{func}: \"{}\" = {x}{unit} is above its maximum {max}{unit}", v.name));
-                    }
+                if let Err(e) = check_bounds(v, x) {
+                    return self.error(format!("{func}: {e}"));
                 }
             }
+            retune |= phase == SetPhase::Stepping && v.causality == Causality::Parameter;
             idx.push(i);
         }
-        for (i, val) in idx.into_iter().zip(vals) {
-            self.data.values.0[i] = val;
+        if retune {
+            let mut values = self.live.values.clone();
+            for (&i, val) in idx.iter().zip(&vals) {
+                values.put(i, val.clone());
+            }
+            let Some(model) = self.live.model.as_ref() else {
+                return self.error(format!("{func}: the model was not initialized"));
+            };
+            let mut model = model.clone();
+            if let Err(e) = model.retune(&values) {
+                return self.refuse(&e, &format!("{func}: refused"));
+            }
+            self.live.model = Some(model);
+            self.live.values = values;
+        } else {
+            for (i, val) in idx.into_iter().zip(vals) {
+                self.live.values.put(i, val);
+            }
         }
-        self.data.outputs_stale = true;
+        self.live.outputs_stale = true;
         Status::Ok
     }
 
-    pub fn do_step(&mut self, t: f64, h: f64) -> Status {
-        if let Err(s) = self.require("fmi2DoStep", &[Phase::StepComplete]) {
+    pub(crate) fn do_step(&mut self, t: f64, h: f64) -> Status {
+        const FUNC: &str = "fmi2DoStep";
+        if let Err(s) = self.require(FUNC, &[Phase::StepComplete]) {
             return s;
         }
         if !(h.is_finite() && h > 0.0) {
-            return self.error(format!("fmi2DoStep: communicationStepSize = {h} s must be finite and > 0"));
+            return self.error(format!("{FUNC}: communicationStepSize = {h} s must be finite and > 0"));
         }
-        let now = self.data.time;
-        if !t.is_finite() || (t - now).abs() > TIME_RTOL * now.abs().max(1.0) {
-            return self.error(format!("fmi2DoStep: currentCommunicationPoint = {t} s does not match the instance's time {now} s"));
+        let now = self.live.time;
+        let tol = (TIME_STEP_RTOL * h).max(TIME_ULPS * ulp(now.abs().max(t.abs())));
+        if !t.is_finite() || (t - now).abs() > tol {
+            return self.error(format!(
+                "{FUNC}: currentCommunicationPoint = {t} s does not match the instance's time {now} s \
+                 (tolerance {tol:.3e} s: 1e-6 of the step or 4 ulp of the time)"
+            ));
         }
-        if let Some(stop) = self.data.stop_time {
-            if t + h > stop + TIME_RTOL * stop.abs().max(1.0) {
-                return self.error(format!("fmi2DoStep: step to {} s goes past stopTime = {stop} s", t + h));
+        let end = t + h;
+        if end <= t {
+            return self.error(format!(
+                "{FUNC}: communicationStepSize = {h} s does not advance the time at t = {t} s \
+                 (below the resolution {:.3e} s of a double there)",
+                ulp(t)
+            ));
+        }
+        if let Some(stop) = self.live.stop_time {
+            if end > stop + (TIME_STEP_RTOL * h).max(TIME_ULPS * ulp(stop)) {
+                return self.error(format!("{FUNC}: step to {end} s goes past stopTime = {stop} s"));
             }
         }
-        let d = &mut self.data;
+        let d = &mut self.live;
         let Some(model) = d.model.as_mut() else {
-            return self.error("fmi2DoStep: the model was not initialized");
+            return self.error(format!("{FUNC}: the model was not initialized"));
         };
         if let Err(e) = model.check_step(&d.values, t, h) {
-            return self.error(format!("fmi2DoStep from t = {t} s by {h} s: {e}"));
+            return self.refuse(&e, &format!("{FUNC} from t = {t} s by {h} s"));
         }
         self.events.clear();
         let r = model.do_step(&d.values, t, h, &mut self.events);
@@ -422,96 +533,99 @@ impl<M: Model> Instance<M> {
         }
         match r {
             Ok(()) => {
-                d.time = t + h;
-                d.outputs_stale = true;
+                self.live.time = end;
+                self.live.outputs_stale = true;
                 match self.refresh_outputs() {
                     Ok(()) => Status::Ok,
                     Err(e) => {
-                        self.data.phase = Phase::Error;
-                        self.error(format!("fmi2DoStep at t = {t} s: {e}"))
+                        self.live.phase = Phase::Error;
+                        self.refuse(&e, &format!("{FUNC} at t = {end} s"))
                     }
                 }
             }
             Err(e) => {
-                d.phase = Phase::Error;
-                self.error(format!("fmi2DoStep from t = {t} s to {} s: {e}", t + h))
+                self.live.phase = Phase::Error;
+                self.refuse(&e, &format!("{FUNC} from t = {t} s to {end} s"))
             }
         }
     }
 
-    pub fn time(&self) -> f64 {
-        self.data.time
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)` and `fmi2GetBooleanStatus(fmi2Terminated)`:
+    /// allowed where FMI 2.0's state table allows the status functions (after a step, and
+    /// after termination).
+    pub(crate) fn status_time(&self, func: &str) -> Result<f64, Status> {
+        self.require(func, &[Phase::StepComplete, Phase::Terminated])?;
+        Ok(self.live.time)
     }
 
     // ---- FMU states --------------------------------------------------------------------
 
-    const STATE_PHASES: [Phase; 5] = [Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete, Phase::Terminated, Phase::Error];
+    const STATE_PHASES: [Phase; 5] =
+        [Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete, Phase::Terminated, Phase::Error];
 
-    fn owns(&self, p: *mut Snapshot<M>) -> Option<usize> {
-        self.saved.iter().position(|&q| q == p)
+    /// Index in `saved` of the state behind the host's handle (compared by address only).
+    fn find(&self, handle: StateHandle) -> Option<usize> {
+        self.saved.iter().position(|b| std::ptr::eq(&**b as *const InstanceData<M>, handle as *const InstanceData<M>))
     }
 
-    /// The live snapshot behind the host's handle `p`, if `p` is one this instance handed out.
-    /// Only our own stored pointers are dereferenced, never the host's argument.
-    fn snapshot(&self, p: *mut Snapshot<M>) -> Option<&Snapshot<M>> {
-        // SAFETY: every pointer in `saved` is a live Box created by this instance.
-        self.owns(p).map(|i| unsafe { &*self.saved[i] })
+    fn handle_of(b: &InstanceData<M>) -> StateHandle {
+        b as *const InstanceData<M> as StateHandle
     }
 
-    fn snapshot_mut(&mut self, p: *mut Snapshot<M>) -> Option<&mut Snapshot<M>> {
-        // SAFETY: as above; `&mut self` makes the borrow exclusive.
-        self.owns(p).map(|i| unsafe { &mut *self.saved[i] })
-    }
-
-    /// `fmi2GetFMUstate`: `current` is the host's `*FMUstate` (NULL: allocate a new state).
-    pub fn get_state(&mut self, current: *mut Snapshot<M>) -> Result<*mut Snapshot<M>, Status> {
+    /// `fmi2GetFMUstate`: `current` is the host's `*FMUstate` (NULL: a new state).
+    pub(crate) fn get_state(&mut self, current: StateHandle) -> Result<StateHandle, Status> {
         self.require("fmi2GetFMUstate", &Self::STATE_PHASES)?;
         if current.is_null() {
-            let p = Box::into_raw(Box::new(self.data.clone()));
-            self.saved.push(p);
-            Ok(p)
-        } else if self.owns(current).is_some() {
-            let data = self.data.clone();
-            if let Some(slot) = self.snapshot_mut(current) {
-                *slot = data;
-            }
+            let b = Box::new(self.live.clone());
+            let h = Self::handle_of(&b);
+            self.saved.push(b);
+            Ok(h)
+        } else if let Some(i) = self.find(current) {
+            *self.saved[i] = self.live.clone();
             Ok(current)
         } else {
             Err(self.error("fmi2GetFMUstate: *FMUstate is neither NULL nor a state of this instance"))
         }
     }
 
-    pub fn set_state(&mut self, state: *mut Snapshot<M>) -> Status {
+    pub(crate) fn set_state(&mut self, state: StateHandle) -> Status {
         if let Err(s) = self.require("fmi2SetFMUstate", &Self::STATE_PHASES) {
             return s;
         }
-        match self.snapshot(state).cloned() {
-            Some(s) => {
-                self.data = s;
+        match self.find(state) {
+            Some(i) => {
+                self.live = (*self.saved[i]).clone();
                 Status::Ok
             }
-            None => self.error("fmi2SetFMUstate: FMUstate is not a state of this instance (NULL, freed, or from another instance)"),
+            None => self.error(
+                "fmi2SetFMUstate: FMUstate is not a state of this instance (NULL, freed, or from another instance)",
+            ),
         }
     }
 
-    pub fn free_state(&mut self, state: *mut Snapshot<M>) -> Status {
+    pub(crate) fn free_state(&mut self, state: StateHandle) -> Status {
         if state.is_null() {
             return Status::Ok;
         }
-        match self.owns(state) {
+        match self.find(state) {
             Some(i) => {
-                let p = self.saved.swap_remove(i);
-                // SAFETY: our own pointer, created by Box::into_raw in get_state/deserialize and
-                // removed from `saved` just now, so it is freed exactly once.
-                drop(unsafe { Box::from_raw(p) });
+                drop(self.saved.swap_remove(i));
                 Status::Ok
             }
             None => self.error("fmi2FreeFMUstate: FMUstate is not a state of this instance"),
         }
     }
 
-    fn encode(&self, s: &Snapshot<M>) -> Result<Vec<u8>, String> {
-        let payload = postcard::to_stdvec(s).map_err(|e| format!("cannot encode the state: {e}"))?;
+    fn encode(&self, s: &InstanceData<M>) -> Result<Vec<u8>, String> {
+        let ser = Serialized::<M> {
+            phase: s.phase,
+            time: s.time,
+            start_time: s.start_time,
+            stop_time: s.stop_time,
+            values: s.values.clone(),
+            model: s.model.as_ref().map(|m| m.state()),
+        };
+        let payload = postcard::to_stdvec(&ser).map_err(|e| format!("cannot encode the state: {e}"))?;
         let mut out = Vec::with_capacity(payload.len() + 64);
         out.extend_from_slice(STATE_MAGIC);
         out.extend_from_slice(&(self.guid.len() as u32).to_le_bytes());
@@ -522,7 +636,7 @@ impl<M: Model> Instance<M> {
         Ok(out)
     }
 
-    fn decode(&self, buf: &[u8]) -> Result<Snapshot<M>, String> {
+    fn decode(&self, buf: &[u8]) -> Result<InstanceData<M>, String> {
         let mut rest = buf;
         let mut take = |n: usize, what: &str| -> Result<&[u8], String> {
             if rest.len() < n {
@@ -544,87 +658,100 @@ impl<M: Model> Instance<M> {
                 self.guid
             ));
         }
-        let len = u64::from_le_bytes(take(8, "length")?.try_into().unwrap_or_default()) as usize;
+        let len = u64::from_le_bytes(take(8, "length")?.try_into().unwrap_or_default());
         let crc = u32::from_le_bytes(take(4, "checksum")?.try_into().unwrap_or_default());
-        let payload = take(len, "payload")?;
+        let payload = take(usize::try_from(len).unwrap_or(usize::MAX), "payload")?;
         if !rest.is_empty() {
             return Err(format!("{} trailing bytes after the state", rest.len()));
         }
         if crc32fast::hash(payload) != crc {
             return Err("checksum mismatch: the state is corrupt".into());
         }
-        let s: Snapshot<M> = postcard::from_bytes(payload).map_err(|e| format!("cannot decode the state: {e}"))?;
+        let s: Serialized<M> = postcard::from_bytes(payload).map_err(|e| format!("cannot decode the state: {e}"))?;
         if !s.values.matches(Self::vars()) {
             return Err("the state's variables do not match this model".into());
         }
         if !s.time.is_finite() || !s.start_time.is_finite() || s.stop_time.is_some_and(|t| !t.is_finite()) {
             return Err("the state's time is not finite".into());
         }
-        for (v, d) in s.values.0.iter().zip(Self::vars()) {
+        if s.time < s.start_time || s.stop_time.is_some_and(|t| t < s.start_time || s.time > t) {
+            return Err(format!(
+                "the state's time {} s is not within its experiment (start {} s, stop {:?} s)",
+                s.time, s.start_time, s.stop_time
+            ));
+        }
+        for (v, d) in s.values.iter().zip(Self::vars()) {
             let x = match v {
                 Value::Real(x) => *x,
                 Value::Integer(i) => *i as f64,
                 _ => continue,
             };
-            if !x.is_finite() || d.min.is_some_and(|m| x < m) || d.max.is_some_and(|m| x > m) {
-                return Err(format!("the state's value of \"{}\" = {x} is not finite or out of its bounds", d.name));
-            }
+            check_bounds(d, x).map_err(|e| format!("the state's value of {e}"))?;
         }
-        match (s.phase, &s.model) {
+        let model = match (s.phase, s.model) {
             (Phase::Fatal, _) => return Err("the state is of an instance in state Fatal".into()),
-            (Phase::StepComplete | Phase::Terminated, None) => {
+            (Phase::StepComplete | Phase::Terminated | Phase::Error, None) => {
                 return Err(format!("the state says {} but holds no initialized model", s.phase.name()))
             }
-            (_, Some(m)) => m.check_restored(&s.values).map_err(|e| format!("the state's model is invalid: {e}"))?,
-            _ => {}
-        }
-        Ok(s)
+            (Phase::Instantiated | Phase::InitializationMode, Some(_)) => {
+                return Err(format!("the state says {} but holds an initialized model", s.phase.name()))
+            }
+            (_, Some(st)) => Some(
+                M::restore(&s.values, s.start_time, s.time, st)
+                    .map_err(|e| format!("the state's model is invalid: {}", e.message))?,
+            ),
+            (_, None) => None,
+        };
+        Ok(InstanceData {
+            phase: s.phase,
+            time: s.time,
+            start_time: s.start_time,
+            stop_time: s.stop_time,
+            values: s.values,
+            model,
+            outputs_stale: true,
+        })
     }
 
-    pub fn serialized_size(&self, state: *mut Snapshot<M>) -> Result<usize, Status> {
+    pub(crate) fn serialized_size(&self, state: StateHandle) -> Result<usize, Status> {
         self.require("fmi2SerializedFMUstateSize", &Self::STATE_PHASES)?;
-        let Some(snap) = self.snapshot(state) else {
+        let Some(i) = self.find(state) else {
             return Err(self.error("fmi2SerializedFMUstateSize: FMUstate is not a state of this instance"));
         };
-        self.encode(snap).map(|v| v.len()).map_err(|e| self.error(format!("fmi2SerializedFMUstateSize: {e}")))
+        self.encode(&self.saved[i]).map(|v| v.len()).map_err(|e| self.error(format!("fmi2SerializedFMUstateSize: {e}")))
     }
 
-    pub fn serialize(&self, state: *mut Snapshot<M>, out: &mut [u8]) -> Status {
+    pub(crate) fn serialize(&self, state: StateHandle, out: &mut [u8]) -> Status {
         if let Err(s) = self.require("fmi2SerializeFMUstate", &Self::STATE_PHASES) {
             return s;
         }
-        let Some(snap) = self.snapshot(state) else {
+        let Some(i) = self.find(state) else {
             return self.error("fmi2SerializeFMUstate: FMUstate is not a state of this instance");
         };
-        match self.encode(snap) {
+        match self.encode(&self.saved[i]) {
             Ok(bytes) if bytes.len() == out.len() => {
                 out.copy_from_slice(&bytes);
                 Status::Ok
             }
-            Ok(bytes) => self.error(format!("fmi2SerializeFMUstate: buffer has {} bytes, the state needs exactly {}", out.len(), bytes.len())),
+            Ok(bytes) => self.error(format!(
+                "fmi2SerializeFMUstate: buffer has {} bytes, the state needs exactly {}",
+                out.len(),
+                bytes.len()
+            )),
             Err(e) => self.error(format!("fmi2SerializeFMUstate: {e}")),
         }
     }
 
-    pub fn deserialize(&mut self, buf: &[u8]) -> Result<*mut Snapshot<M>, Status> {
+    pub(crate) fn deserialize(&mut self, buf: &[u8]) -> Result<StateHandle, Status> {
         self.require("fmi2DeSerializeFMUstate", &Self::STATE_PHASES)?;
         match self.decode(buf) {
             Ok(s) => {
-                let p = Box::into_raw(Box::new(s));
-                self.saved.push(p);
-                Ok(p)
+                let b = Box::new(s);
+                let h = Self::handle_of(&b);
+                self.saved.push(b);
+                Ok(h)
             }
             Err(e) => Err(self.error(format!("fmi2DeSerializeFMUstate: rejected: {e}"))),
         }
-    }
-}
-
-impl<M: Model> Drop for Instance<M> {
-    fn drop(&mut self) {
-        for p in self.saved.drain(..) {
-            // SAFETY: every pointer in `saved` is a live Box created by this instance.
-            drop(unsafe { Box::from_raw(p) });
-        }
-        self.magic = 0;
     }
 }

@@ -15,10 +15,15 @@ use std::fmt::Write;
 pub struct ModelInfo {
     /// modelName and modelIdentifier (the binary's file stem).
     pub model_identifier: &'static str,
+    /// One line for the model description's `description`.
     pub description: &'static str,
+    /// The model's version (the crate's).
     pub version: &'static str,
+    /// DefaultExperiment startTime [s].
     pub default_start: f64,
+    /// DefaultExperiment stopTime [s].
     pub default_stop: f64,
+    /// DefaultExperiment stepSize [s].
     pub default_step: f64,
     /// HTML fragment for `documentation/index.html` (equations, assumptions).
     pub documentation: &'static str,

@@ -1,23 +1,31 @@
-//! The per-model variable table: the single source of truth for get/set dispatch,
-//! the generated `modelDescription.xml`, its GUID and the FMU's HTML documentation.
+//! The per-model variable table: the single source of get/set dispatch, the generated
+//! `modelDescription.xml`, its GUID and the FMU's HTML documentation.
 //!
-//! A value reference is the variable's index in its model's table (one space for all
-//! types), so the table order *is* the interface: [`var_table!`] generates an index
-//! enum next to the table so code and table cannot drift apart.
+//! A value reference is the variable's index in its model's table (one space for all types),
+//! so the table order *is* the interface. A model's table is its inputs and outputs, declared
+//! with [`var_table!`](crate::var_table) (which also generates typed handles), followed by
+//! the rows of its parameter tables ([`crate::params`]), converted by [`param_rows`].
 
+use crate::params::{ParamDef, Scalar, Tuning};
 use serde::{Deserialize, Serialize};
 
 /// FMI 2.0 causality.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Causality {
+    /// `parameter`
     Parameter,
+    /// `calculatedParameter`
     CalculatedParameter,
+    /// `input`
     Input,
+    /// `output`
     Output,
+    /// `local`
     Local,
 }
 
 impl Causality {
+    /// The attribute value.
     pub fn as_str(self) -> &'static str {
         match self {
             Causality::Parameter => "parameter",
@@ -32,14 +40,20 @@ impl Causality {
 /// FMI 2.0 variability.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Variability {
+    /// `constant`
     Constant,
+    /// `fixed`
     Fixed,
+    /// `tunable`
     Tunable,
+    /// `discrete`
     Discrete,
+    /// `continuous`
     Continuous,
 }
 
 impl Variability {
+    /// The attribute value.
     pub fn as_str(self) -> &'static str {
         match self {
             Variability::Constant => "constant",
@@ -54,12 +68,16 @@ impl Variability {
 /// FMI 2.0 `initial` attribute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Initial {
+    /// `exact`
     Exact,
+    /// `approx`
     Approx,
+    /// `calculated`
     Calculated,
 }
 
 impl Initial {
+    /// The attribute value.
     pub fn as_str(self) -> &'static str {
         match self {
             Initial::Exact => "exact",
@@ -72,13 +90,18 @@ impl Initial {
 /// The FMI base type of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VarType {
+    /// `Real`
     Real,
+    /// `Integer`
     Integer,
+    /// `Boolean`
     Boolean,
+    /// `String`
     String,
 }
 
 impl VarType {
+    /// The element name.
     pub fn as_str(self) -> &'static str {
         match self {
             VarType::Real => "Real",
@@ -87,31 +110,52 @@ impl VarType {
             VarType::String => "String",
         }
     }
+
+    /// `self == other`, usable in `const` (the table's type checks).
+    pub const fn same(self, other: VarType) -> bool {
+        self as u8 == other as u8
+    }
 }
 
 /// A start value as declared in the table.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Start {
+    /// No start value (outputs with `initial = calculated`).
     None,
+    /// A Real start value.
     Real(f64),
+    /// An Integer start value.
     Integer(i32),
+    /// A Boolean start value.
     Boolean(bool),
+    /// A String start value.
     String(&'static str),
 }
 
 /// One scalar variable of a model.
 #[derive(Clone, Copy, Debug)]
 pub struct VarDef {
+    /// Name.
     pub name: &'static str,
+    /// Base type.
     pub ty: VarType,
+    /// Causality.
     pub causality: Causality,
+    /// Variability.
     pub variability: Variability,
+    /// `initial`, if declared.
     pub initial: Option<Initial>,
+    /// Start value.
     pub start: Start,
+    /// Unit.
     pub unit: Option<&'static str>,
+    /// Display unit.
     pub display_unit: Option<&'static str>,
+    /// Lower bound.
     pub min: Option<f64>,
+    /// Upper bound.
     pub max: Option<f64>,
+    /// Description.
     pub description: &'static str,
     /// For outputs: the value references of the inputs this output depends on directly
     /// (ModelStructure/Outputs). Empty: depends on no input.
@@ -140,41 +184,14 @@ impl VarDef {
         }
     }
 
-    /// A fixed Real parameter with an exact start value.
-    pub const fn real_param(name: &'static str, unit: &'static str, start: f64, description: &'static str) -> VarDef {
-        let mut v = VarDef::base(name, VarType::Real, description);
-        v.causality = Causality::Parameter;
-        v.variability = Variability::Fixed;
-        v.initial = Some(Initial::Exact);
-        v.start = Start::Real(start);
-        v.unit = Some(unit);
-        v
-    }
-
-    /// A fixed Integer parameter.
-    pub const fn int_param(name: &'static str, start: i32, min: i32, max: i32, description: &'static str) -> VarDef {
-        let mut v = VarDef::base(name, VarType::Integer, description);
-        v.causality = Causality::Parameter;
-        v.variability = Variability::Fixed;
-        v.initial = Some(Initial::Exact);
-        v.start = Start::Integer(start);
-        v.min = Some(min as f64);
-        v.max = Some(max as f64);
-        v
-    }
-
-    /// A fixed Boolean parameter.
-    pub const fn bool_param(name: &'static str, start: bool, description: &'static str) -> VarDef {
-        let mut v = VarDef::base(name, VarType::Boolean, description);
-        v.causality = Causality::Parameter;
-        v.variability = Variability::Fixed;
-        v.initial = Some(Initial::Exact);
-        v.start = Start::Boolean(start);
-        v
-    }
-
     /// A Real input with a start value.
-    pub const fn real_input(name: &'static str, unit: &'static str, start: f64, variability: Variability, description: &'static str) -> VarDef {
+    pub const fn real_input(
+        name: &'static str,
+        unit: &'static str,
+        start: f64,
+        variability: Variability,
+        description: &'static str,
+    ) -> VarDef {
         let mut v = VarDef::base(name, VarType::Real, description);
         v.causality = Causality::Input;
         v.variability = variability;
@@ -184,7 +201,12 @@ impl VarDef {
     }
 
     /// A Real output computed by the model (initial = calculated).
-    pub const fn real_output(name: &'static str, unit: &'static str, variability: Variability, description: &'static str) -> VarDef {
+    pub const fn real_output(
+        name: &'static str,
+        unit: &'static str,
+        variability: Variability,
+        description: &'static str,
+    ) -> VarDef {
         let mut v = VarDef::base(name, VarType::Real, description);
         v.causality = Causality::Output;
         v.variability = variability;
@@ -193,21 +215,55 @@ impl VarDef {
         v
     }
 
+    /// The parameter variable of a parameter-table row (`initial = exact`).
+    pub const fn parameter(p: &ParamDef) -> VarDef {
+        let ty = match p.default {
+            Scalar::Real(_) => VarType::Real,
+            Scalar::Integer(_) => VarType::Integer,
+            Scalar::Boolean(_) => VarType::Boolean,
+        };
+        let mut v = VarDef::base(p.name, ty, p.description);
+        v.causality = Causality::Parameter;
+        v.variability = match p.tuning {
+            Tuning::Fixed => Variability::Fixed,
+            Tuning::Tunable => Variability::Tunable,
+        };
+        v.initial = Some(Initial::Exact);
+        v.start = match p.default {
+            Scalar::Real(x) => Start::Real(x),
+            Scalar::Integer(i) => Start::Integer(i),
+            Scalar::Boolean(b) => Start::Boolean(b),
+        };
+        if !p.unit.is_empty() && !matches!(ty, VarType::Boolean) {
+            v.unit = Some(p.unit);
+        }
+        v.display_unit = p.display_unit;
+        if !matches!(ty, VarType::Boolean) {
+            v.min = p.bound.min();
+            v.max = p.bound.max();
+        }
+        v
+    }
+
+    /// With a lower bound.
     pub const fn min(mut self, min: f64) -> VarDef {
         self.min = Some(min);
         self
     }
 
+    /// With an upper bound.
     pub const fn max(mut self, max: f64) -> VarDef {
         self.max = Some(max);
         self
     }
 
+    /// With a display unit.
     pub const fn display(mut self, display_unit: &'static str) -> VarDef {
         self.display_unit = Some(display_unit);
         self
     }
 
+    /// The inputs an output depends on directly.
     pub const fn depends(mut self, inputs: &'static [usize]) -> VarDef {
         self.depends_on = inputs;
         self
@@ -230,24 +286,59 @@ impl VarDef {
     }
 }
 
+/// The parameter variables of a parameter table, in table order.
+pub const fn param_rows<const N: usize>(table: &[ParamDef; N]) -> [VarDef; N] {
+    let mut out = [VarDef::base("", VarType::Real, ""); N];
+    let mut i = 0;
+    while i < N {
+        out[i] = VarDef::parameter(&table[i]);
+        i += 1;
+    }
+    out
+}
+
+/// `a` followed by `b` (a model's full table from its parts); `N` must be `A + B`.
+pub const fn concat<const A: usize, const B: usize, const N: usize>(a: [VarDef; A], b: [VarDef; B]) -> [VarDef; N] {
+    assert!(N == A + B, "concat: N must be A + B");
+    let mut out = [VarDef::base("", VarType::Real, ""); N];
+    let mut i = 0;
+    while i < A {
+        out[i] = a[i];
+        i += 1;
+    }
+    while i < N {
+        out[i] = b[i - A];
+        i += 1;
+    }
+    out
+}
+
 /// The phases in which `fmi2Set*` is allowed at all.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SetPhase {
+    /// `Instantiated`
     BeforeInit,
+    /// `InitializationMode`
     Init,
+    /// `StepComplete`
     Stepping,
 }
 
 /// A current value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Value {
+    /// Real
     Real(f64),
+    /// Integer
     Integer(i32),
+    /// Boolean
     Boolean(bool),
+    /// String
     String(String),
 }
 
 impl Value {
+    /// Its base type.
     pub fn ty(&self) -> VarType {
         match self {
             Value::Real(_) => VarType::Real,
@@ -256,11 +347,59 @@ impl Value {
             Value::String(_) => VarType::String,
         }
     }
+
+    /// As a parameter value (None for a String).
+    pub fn scalar(&self) -> Option<Scalar> {
+        match self {
+            Value::Real(x) => Some(Scalar::Real(*x)),
+            Value::Integer(i) => Some(Scalar::Integer(*i)),
+            Value::Boolean(b) => Some(Scalar::Boolean(*b)),
+            Value::String(_) => None,
+        }
+    }
 }
 
+macro_rules! handle {
+    ($(#[$m:meta])* $name:ident) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub struct $name(usize);
+
+        impl $name {
+            /// The handle of value reference `vr` (the table's macro checks the type).
+            #[doc(hidden)]
+            pub const fn at(vr: usize) -> $name {
+                $name(vr)
+            }
+
+            /// Its value reference.
+            pub const fn vr(self) -> usize {
+                self.0
+            }
+        }
+    };
+}
+
+handle!(
+    /// The value reference of a Real variable.
+    Real
+);
+handle!(
+    /// The value reference of an Integer variable.
+    Integer
+);
+handle!(
+    /// The value reference of a Boolean variable.
+    Boolean
+);
+
 /// The current values of all variables of one instance, indexed by value reference.
+///
+/// Reads and writes go through typed handles ([`Real`], [`Integer`], [`Boolean`]) that the
+/// table macros generate and check against the table at compile time, so a slot always has
+/// the handle's type; the export layer checks every host write against the table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Values(pub Vec<Value>);
+pub struct Values(Vec<Value>);
 
 impl Values {
     /// Start values of a table (outputs without a start value read 0 / false / "").
@@ -282,33 +421,68 @@ impl Values {
         )
     }
 
-    /// The Real at `vr` (0.0 if the slot holds another type, which the table rules out).
+    /// The Real behind `h`.
     #[inline]
-    pub fn real(&self, vr: impl Into<usize>) -> f64 {
-        match self.0.get(vr.into()) {
+    pub fn real(&self, h: Real) -> f64 {
+        match self.0.get(h.0) {
             Some(Value::Real(x)) => *x,
-            _ => 0.0,
+            // unreachable: handles are checked against the table at compile time
+            _ => f64::NAN,
         }
     }
 
+    /// The Integer behind `h`.
     #[inline]
-    pub fn integer(&self, vr: impl Into<usize>) -> i32 {
-        match self.0.get(vr.into()) {
+    pub fn integer(&self, h: Integer) -> i32 {
+        match self.0.get(h.0) {
             Some(Value::Integer(x)) => *x,
-            _ => 0,
+            _ => i32::MIN,
         }
     }
 
+    /// The Boolean behind `h`.
     #[inline]
-    pub fn boolean(&self, vr: impl Into<usize>) -> bool {
-        matches!(self.0.get(vr.into()), Some(Value::Boolean(true)))
+    pub fn boolean(&self, h: Boolean) -> bool {
+        matches!(self.0.get(h.0), Some(Value::Boolean(true)))
     }
 
+    /// Writes the Real behind `h`.
     #[inline]
-    pub fn set_real(&mut self, vr: impl Into<usize>, x: f64) {
-        if let Some(slot @ Value::Real(_)) = self.0.get_mut(vr.into()) {
+    pub fn set_real(&mut self, h: Real, x: f64) {
+        if let Some(slot @ Value::Real(_)) = self.0.get_mut(h.0) {
             *slot = Value::Real(x);
         }
+    }
+
+    /// The values of `n` consecutive variables from `first` as parameter values (the input of
+    /// a parameter set's `from_scalars`).
+    pub fn scalars(&self, first: usize, n: usize) -> Vec<Scalar> {
+        self.0.iter().skip(first).take(n).filter_map(Value::scalar).collect()
+    }
+
+    /// The value at `vr`, any type.
+    pub fn get(&self, vr: usize) -> Option<&Value> {
+        self.0.get(vr)
+    }
+
+    /// Number of variables.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Overwrites the slot at `vr` (the export layer, after checking `value` against the table).
+    pub(crate) fn put(&mut self, vr: usize, value: Value) {
+        self.0[vr] = value;
+    }
+
+    /// Iterates over the values in value-reference order.
+    pub fn iter(&self) -> impl Iterator<Item = &Value> {
+        self.0.iter()
     }
 
     /// Checks that the values have the shape of the table (used on deserialized states).
@@ -317,27 +491,85 @@ impl Values {
     }
 }
 
-/// Declares a model's variable table and an index enum whose discriminants are the
-/// value references, in one place:
+/// Whether a bound check of the table passes for a host value: finite and within `min`/`max`.
+pub(crate) fn check_bounds(v: &VarDef, x: f64) -> Result<(), String> {
+    if !x.is_finite() {
+        return Err(format!("\"{}\" = {x} is not a finite number", v.name));
+    }
+    let unit = v.unit.map(|u| format!(" {u}")).unwrap_or_default();
+    if let Some(min) = v.min {
+        if x < min {
+            return Err(format!("\"{}\" = {x}{unit} is below its minimum {min}{unit}", v.name));
+        }
+    }
+    if let Some(max) = v.max {
+        if x > max {
+            return Err(format!("\"{}\" = {x}{unit} is above its maximum {max}{unit}", v.name));
+        }
+    }
+    Ok(())
+}
+
+/// The value reference of parameter `name` of a table whose rows start at value reference
+/// `first` (for ModelStructure dependency lists, in `const`).
+pub const fn param_vr(first: usize, table: &[ParamDef], name: &str) -> usize {
+    first + crate::params::position(table, name)
+}
+
+/// Declares the inputs and outputs of a model: a `const` array of [`VarDef`] rows (value
+/// reference = index) and a struct of typed handles, one per variable, checked against the
+/// rows' types at compile time.
 ///
 /// ```ignore
-/// var_table!(VARS, V {
-///     u_u = VarDef::real_input("u_u", "V", 0.0, Variability::Continuous, "unwind drive voltage"),
-/// });
+/// var_table! {
+///     /// Handles of the plant's inputs and outputs.
+///     pub struct V => IO {
+///         u_u: Real = real_input("V", 1.75, Variability::Continuous, "unwind drive voltage"),
+///         tension: Real = real_output("N", Variability::Continuous, "web tension").min(0.0),
+///     }
+/// }
+/// // V::u_u: fmi2::Real, V::COUNT == 2, IO: [VarDef; 2]
 /// ```
 #[macro_export]
 macro_rules! var_table {
-    ($table:ident, $idx:ident { $($id:ident = $def:expr),* $(,)? }) => {
-        /// Value references of this model (index into its variable table).
-        #[allow(non_camel_case_types, dead_code)]
-        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-        #[repr(usize)]
-        pub enum $idx { $($id),* }
-        impl From<$idx> for usize {
-            #[inline]
-            fn from(v: $idx) -> usize { v as usize }
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $handles:ident => $rows:ident {
+            $(
+                $id:ident : $ty:ident = $ctor:ident ( $($arg:expr),* $(,)? ) $( . $m:ident ( $($marg:expr),* $(,)? ) )*
+            ),* $(,)?
         }
-        /// The variable table (index = value reference).
-        pub static $table: &[$crate::fmi2::VarDef] = &[$($def),*];
+    ) => {
+        #[allow(non_camel_case_types, clippy::enum_variant_names)]
+        #[repr(usize)]
+        enum __VarIndex { $($id),* }
+
+        $(#[$meta])*
+        #[derive(Clone, Copy, Debug)]
+        $vis struct $handles;
+
+        #[allow(non_upper_case_globals)]
+        impl $handles {
+            /// Number of inputs and outputs.
+            pub const COUNT: usize = [$(stringify!($id)),*].len();
+            $(
+                #[doc = concat!("`", stringify!($id), "`")]
+                pub const $id: $crate::fmi2::$ty = $crate::fmi2::$ty::at(__VarIndex::$id as usize);
+            )*
+        }
+
+        /// The input and output rows (value reference = index).
+        $vis const $rows: [$crate::fmi2::VarDef; [$(stringify!($id)),*].len()] = [
+            $( $crate::fmi2::VarDef::$ctor(stringify!($id), $($arg),*) $( .$m($($marg),*) )* ),*
+        ];
+
+        const _: () = {
+            $(
+                assert!(
+                    $crate::fmi2::VarType::$ty.same($rows[__VarIndex::$id as usize].ty),
+                    concat!("the handle type of ", stringify!($id), " differs from its row")
+                );
+            )*
+        };
     };
 }

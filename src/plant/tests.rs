@@ -1,6 +1,8 @@
 //! Physics tests of the plant against hand-derived numbers (MODEL.md §1, §4).
 
 use super::*;
+use crate::G0;
+use std::f64::consts::PI;
 
 const TS: f64 = 1e-3; // controller sample time of the reference set-up
 
