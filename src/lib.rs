@@ -57,5 +57,5 @@ pub mod plant;
 #[doc(hidden)]
 pub use fmi_sys as __fmi_sys;
 
-/// Standard gravity [m/s²]; 1 kgf = G0 N. kgf is only ever a display unit.
+/// Standard gravity \[m/s²\]; 1 kgf = G0 N. kgf is only ever a display unit.
 pub const G0: f64 = 9.80665;

@@ -35,9 +35,7 @@ pub fn documentation_of(model: &str) -> Result<String, String> {
 fn guid_of(model: &str) -> Result<String, String> {
     match model {
         "WebPlant" => crate::fmi2::modeldesc::guid(WebPlant::info(), WebPlant::variables()),
-        "TensionController" => {
-            crate::fmi2::modeldesc::guid(TensionController::info(), TensionController::variables())
-        }
+        "TensionController" => crate::fmi2::modeldesc::guid(TensionController::info(), TensionController::variables()),
         other => Err(format!("unknown model {other} (WebPlant or TensionController)")),
     }
 }
@@ -63,7 +61,8 @@ pub fn check_binary(lib: &Path, model: &str, guid: &str) -> Result<(), String> {
     type Free = unsafe extern "C" fn(sys::fmi2Component);
     // SAFETY: loading a cdylib of this workspace; its initialisers are Rust's (none with side
     // effects beyond the runtime's own).
-    let library = unsafe { libloading::Library::new(lib) }.map_err(|e| format!("cannot load {}: {e}", lib.display()))?;
+    let library =
+        unsafe { libloading::Library::new(lib) }.map_err(|e| format!("cannot load {}: {e}", lib.display()))?;
     // SAFETY: fmi2Instantiate and fmi2FreeInstance have these signatures (FMI 2.0 headers; the
     // export macro checks them against fmi-sys at compile time).
     let (inst, free) = unsafe {
@@ -116,11 +115,8 @@ pub fn package(model: &str, lib: &Path, out: &Path) -> Result<PathBuf, String> {
 
     let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        out.file_name().and_then(|s| s.to_str()).unwrap_or("fmu"),
-        std::process::id()
-    ));
+    let tmp =
+        dir.join(format!(".{}.tmp-{}", out.file_name().and_then(|s| s.to_str()).unwrap_or("fmu"), std::process::id()));
     let write = || -> Result<(), String> {
         let f = std::fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
         let mut z = zip::ZipWriter::new(f);
@@ -137,7 +133,8 @@ pub fn package(model: &str, lib: &Path, out: &Path) -> Result<PathBuf, String> {
         z.finish().map_err(|e| format!("zip: {e}"))?.sync_all().map_err(|e| format!("sync: {e}"))?;
         Ok(())
     };
-    match write().and_then(|()| std::fs::rename(&tmp, out).map_err(|e| format!("cannot move into {}: {e}", out.display())))
+    match write()
+        .and_then(|()| std::fs::rename(&tmp, out).map_err(|e| format!("cannot move into {}: {e}", out.display())))
     {
         Ok(()) => Ok(out.to_path_buf()),
         Err(e) => {

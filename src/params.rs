@@ -208,10 +208,8 @@ pub trait ParamSet: Sized + Clone + PartialEq + Default {
 
     /// Sets the parameter `name` (type checked; bounds are checked by validation).
     fn set(&mut self, name: &str, value: Scalar) -> Result<(), String> {
-        let i = Self::table()
-            .iter()
-            .position(|d| d.name == name)
-            .ok_or_else(|| format!("no parameter named {name:?}"))?;
+        let i =
+            Self::table().iter().position(|d| d.name == name).ok_or_else(|| format!("no parameter named {name:?}"))?;
         let mut all = self.to_scalars();
         all[i] = value;
         *self = Self::from_scalars(&all)?;

@@ -80,7 +80,11 @@ fn margins_and_every_crossing() {
     assert!(ms.gain_crossings.len() >= 2);
     // each crossing is a crossing: |L(jω)| = 1
     for c in mt.gain_crossings.iter().chain(&ms.gain_crossings) {
-        let l = if mt.gain_crossings.iter().any(|x| x.omega == c.omega) { &d.tension.loop_gain } else { &d.speed.loop_gain };
+        let l = if mt.gain_crossings.iter().any(|x| x.omega == c.omega) {
+            &d.tension.loop_gain
+        } else {
+            &d.speed.loop_gain
+        };
         let z = l.tf.as_ref().unwrap().eval_jw(c.omega);
         assert!((z.norm() - 1.0).abs() < 1e-9, "|L(j{})| = {}", c.omega, z.norm());
     }

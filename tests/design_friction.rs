@@ -11,12 +11,7 @@ mod common;
 /// A plant with other friction and inertia: more bearing friction, Coulomb friction large
 /// enough that the lowest voltage of the series (0.5 V) leaves the roll stuck.
 fn other_plant() -> PlantParams {
-    let mut p = PlantParams::default();
-    p.b_u = 8.0e-4;
-    p.C_u = 0.06;
-    p.C_su = 0.06;
-    p.J_fix_u = 1.2e-3;
-    p
+    PlantParams { b_u: 8.0e-4, C_u: 0.06, C_su: 0.06, J_fix_u: 1.2e-3, ..PlantParams::default() }
 }
 
 fn check(f: &FrictionId, p: &PlantParams) {

@@ -27,9 +27,7 @@ mod song;
 mod tests;
 
 pub use observer::{coulomb_sign, observer_gains, PiObserver};
-pub use params::{
-    ControllerParams, Feedback, A_O, B_FRICTION, C_FRICTION, TAU_O, TENSION_REF_DEFAULT, ZETA_O,
-};
+pub use params::{ControllerParams, Feedback, A_O, B_FRICTION, C_FRICTION, TAU_O, TENSION_REF_DEFAULT, ZETA_O};
 pub use pi::PiController;
 pub use profile::SpeedProfile;
 pub use radius::RadiusEstimator;
@@ -40,17 +38,17 @@ use serde::{Deserialize, Serialize};
 /// Inputs sampled at a sample instant.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ControllerInputs {
-    /// Unwind roll speed [rad/s].
+    /// Unwind roll speed \[rad/s\].
     pub omega_u: f64,
-    /// Rewind roll speed [rad/s].
+    /// Rewind roll speed \[rad/s\].
     pub omega_r: f64,
-    /// Unwind roll angle since start [rad].
+    /// Unwind roll angle since start \[rad\].
     pub theta_u: f64,
-    /// Rewind roll angle since start [rad].
+    /// Rewind roll angle since start \[rad\].
     pub theta_r: f64,
-    /// Load-cell tension [N].
+    /// Load-cell tension \[N\].
     pub tension_meas: f64,
-    /// Tension set point [N].
+    /// Tension set point \[N\].
     pub tension_ref: f64,
 }
 
@@ -76,19 +74,19 @@ impl ControllerInputs {
 /// Outputs at a sample instant (held by the caller until the next one).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ControllerOutputs {
-    /// Unwind drive voltage [V] (positive brakes the web).
+    /// Unwind drive voltage \[V\] (positive brakes the web).
     pub u_u: f64,
-    /// Rewind drive voltage [V] (positive winds on).
+    /// Rewind drive voltage \[V\] (positive winds on).
     pub u_r: f64,
-    /// Tension estimate of the selected observer [N] (the PI observer under load-cell feedback).
+    /// Tension estimate of the selected observer \[N\] (the PI observer under load-cell feedback).
     pub tension_est: f64,
-    /// Online unwind radius [m].
+    /// Online unwind radius \[m\].
     pub R_u_est: f64,
-    /// Online rewind radius [m].
+    /// Online rewind radius \[m\].
     pub R_r_est: f64,
-    /// Speed reference V_ref(t_k) [m/s].
+    /// Speed reference V_ref(t_k) \[m/s\].
     pub v_ref: f64,
-    /// Online unwind inertia [kg m²].
+    /// Online unwind inertia \[kg m²\].
     pub J_u_est: f64,
 }
 
@@ -105,21 +103,21 @@ struct Evaluation {
 /// controller cannot carry parameters that disagree with its own.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ControllerState {
-    /// PI observer: speed estimate ω̂_u [rad/s].
+    /// PI observer: speed estimate ω̂_u \[rad/s\].
     pub omega_hat: f64,
-    /// PI observer: integral part of the torque estimate [N m].
+    /// PI observer: integral part of the torque estimate \[N m\].
     pub z: f64,
-    /// PI observer: low-passed speed of the inertia filter [rad/s].
+    /// PI observer: low-passed speed of the inertia filter \[rad/s\].
     pub x_f: f64,
-    /// Song's filter: low-passed speed [rad/s].
+    /// Song's filter: low-passed speed \[rad/s\].
     pub song_y: f64,
-    /// Song's filter: filtered acceleration [rad/s²].
+    /// Song's filter: filtered acceleration \[rad/s²\].
     pub song_alpha: f64,
-    /// Integral term of the tension PI law [V].
+    /// Integral term of the tension PI law \[V\].
     pub tension_integral: f64,
-    /// Integral term of the speed PI law [V].
+    /// Integral term of the speed PI law \[V\].
     pub speed_integral: f64,
-    /// Unwind voltage commanded at the previous sample (used by Song's formula) [V].
+    /// Unwind voltage commanded at the previous sample (used by Song's formula) \[V\].
     pub u_u_prev: f64,
 }
 
@@ -127,7 +125,7 @@ pub struct ControllerState {
 /// formula or the load cell; speed PI on the rewind drive following `V_ref / R̂_r`.
 ///
 /// Its components are built from its (validated) parameters; change parameters with
-/// [`Controller::new`], [`Controller::from_state`] or [`Controller::retune`].
+/// [`Controller::new`] or [`Controller::from_state`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Controller {
     params: ControllerParams,
@@ -341,8 +339,7 @@ impl Controller {
         let T_s = self.params.sample_period;
         self.tension_pi.update(T_s, ev.tension_error);
         self.speed_pi.update(T_s, ev.speed_error);
-        self.observer
-            .step(T_s, inputs.omega_u, ev.out.u_u, ev.out.J_u_est);
+        self.observer.step(T_s, inputs.omega_u, ev.out.u_u, ev.out.J_u_est);
         self.song.step(T_s, inputs.omega_u);
         self.u_u_prev = ev.out.u_u;
     }

@@ -11,11 +11,7 @@ use serde::{Deserialize, Serialize};
 /// With `ζ = 1` the characteristic polynomial `Ĵ s² + K_po s + K_io` is `Ĵ (s + 1/τ_o)²`: a double
 /// pole at `−1/τ_o`.
 pub fn observer_gains(J_hat: f64, tau_o: f64, zeta: f64, a: f64) -> (f64, f64, f64) {
-    (
-        2.0 * J_hat / tau_o,
-        J_hat / (zeta * tau_o).powi(2),
-        tau_o / a,
-    )
+    (2.0 * J_hat / tau_o, J_hat / (zeta * tau_o).powi(2), tau_o / a)
 }
 
 /// `σ(ω)`: +1 for `ω ≥ 0`, −1 otherwise (the direction of the Coulomb torque the observer assumes;
@@ -51,39 +47,31 @@ pub fn coulomb_sign(omega: f64) -> f64 {
 /// `Ĵ s² + K_po s + K_io`), stable iff all lie in the unit circle; see [`PiObserver::discrete_matrix`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PiObserver {
-    /// Proportional gain [N m s/rad].
+    /// Proportional gain \[N m s/rad\].
     pub K_po: f64,
-    /// Integral gain [N m/rad].
+    /// Integral gain \[N m/rad\].
     pub K_io: f64,
-    /// Time constant of the filtered inertia block `s/(T_f s + 1)` [s].
+    /// Time constant of the filtered inertia block `s/(T_f s + 1)` \[s\].
     pub T_f: f64,
     /// Inertia compensation γ (0 or 1).
     pub gamma: f64,
-    /// Bearing friction estimate b̂ [N m s/rad].
+    /// Bearing friction estimate b̂ \[N m s/rad\].
     pub b_hat: f64,
-    /// Coulomb friction estimate Ĉ [N m].
+    /// Coulomb friction estimate Ĉ \[N m\].
     pub C_hat: f64,
-    /// Torque constant of the unwind drive [N m/V].
+    /// Torque constant of the unwind drive \[N m/V\].
     pub K_u: f64,
-    /// State: speed estimate ω̂_u [rad/s].
+    /// State: speed estimate ω̂_u \[rad/s\].
     pub omega_hat: f64,
-    /// State: integral part of the torque estimate [N m].
+    /// State: integral part of the torque estimate \[N m\].
     pub z: f64,
-    /// State: low-passed speed of the inertia filter [rad/s].
+    /// State: low-passed speed of the inertia filter \[rad/s\].
     pub x_f: f64,
 }
 
 impl PiObserver {
     /// Observer with zero state. `inertia_compensation` is γ.
-    pub fn new(
-        K_po: f64,
-        K_io: f64,
-        T_f: f64,
-        inertia_compensation: bool,
-        b_hat: f64,
-        C_hat: f64,
-        K_u: f64,
-    ) -> Self {
+    pub fn new(K_po: f64, K_io: f64, T_f: f64, inertia_compensation: bool, b_hat: f64, C_hat: f64, K_u: f64) -> Self {
         PiObserver {
             K_po,
             K_io,
@@ -108,31 +96,26 @@ impl PiObserver {
     /// `x_f = ω − α T_f` (so `α_f = α`), `e = b̂ α / K_io`, `ω̂ = ω − e`,
     /// `T̂ = K_u u_u + b̂ ω + Ĉ σ(ω)`, `z = T̂ − K_po e`. (Needs `K_io > 0` when `b̂ α ≠ 0`.)
     pub fn set_ramp_steady_state(&mut self, omega: f64, alpha: f64, u_u: f64) {
-        let e = if self.K_io != 0.0 {
-            self.b_hat * alpha / self.K_io
-        } else {
-            0.0
-        };
+        let e = if self.K_io != 0.0 { self.b_hat * alpha / self.K_io } else { 0.0 };
         let T_hat = self.K_u * u_u + self.b_hat * omega + self.C_hat * coulomb_sign(omega);
         self.x_f = omega - alpha * self.T_f;
         self.omega_hat = omega - e;
         self.z = T_hat - self.K_po * e;
     }
 
-    /// Torque estimate `T̂ = K_po (ω − ω̂) + z` [N m].
+    /// Torque estimate `T̂ = K_po (ω − ω̂) + z` \[N m\].
     pub fn torque_estimate(&self, omega: f64) -> f64 {
         self.K_po * (omega - self.omega_hat) + self.z
     }
 
-    /// Filtered acceleration `α_f = (ω − x_f)/T_f` [rad/s²].
+    /// Filtered acceleration `α_f = (ω − x_f)/T_f` \[rad/s²\].
     pub fn acceleration_estimate(&self, omega: f64) -> f64 {
         (omega - self.x_f) / self.T_f
     }
 
-    /// Tension estimate `t̂ = (T̂ + γ Ĵ α_f) / R̂` [N].
+    /// Tension estimate `t̂ = (T̂ + γ Ĵ α_f) / R̂` \[N\].
     pub fn tension_estimate(&self, omega: f64, J_hat: f64, R_hat: f64) -> f64 {
-        (self.torque_estimate(omega) + self.gamma * J_hat * self.acceleration_estimate(omega))
-            / R_hat
+        (self.torque_estimate(omega) + self.gamma * J_hat * self.acceleration_estimate(omega)) / R_hat
     }
 
     /// Time derivatives `(dω̂/dt, dz/dt, dx_f/dt)` of the continuous observer.
@@ -140,11 +123,8 @@ impl PiObserver {
         let e = omega - self.omega_hat;
         let T_hat = self.K_po * e + self.z;
         let alpha_f = self.acceleration_estimate(omega);
-        let domega_hat = (T_hat + J_hat * alpha_f
-            - self.K_u * u_u
-            - self.b_hat * omega
-            - self.C_hat * coulomb_sign(omega))
-            / J_hat;
+        let domega_hat =
+            (T_hat + J_hat * alpha_f - self.K_u * u_u - self.b_hat * omega - self.C_hat * coulomb_sign(omega)) / J_hat;
         [domega_hat, self.K_io * e, alpha_f]
     }
 

@@ -9,15 +9,15 @@ use crate::G0;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// Observer time constant of the paper's design, `τ_o = τ_ol / 10` [s] (docs/model.md §2).
+/// Observer time constant of the paper's design, `τ_o = τ_ol / 10` \[s\] (docs/model.md §2).
 pub const TAU_O: f64 = 0.15;
 /// Observer damping ζ of the paper's design.
 pub const ZETA_O: f64 = 1.0;
 /// Ratio `a = τ_o / T_f` of the paper's design.
 pub const A_O: f64 = 10.0;
-/// Bearing friction of the rig, `b_u = b_r` [N m s/rad] (5.0e-5 kgf m s).
+/// Bearing friction of the rig, `b_u = b_r` \[N m s/rad\] (5.0e-5 kgf m s).
 pub const B_FRICTION: f64 = 5.0e-5 * G0;
-/// Coulomb friction of the rig, `C_u = C_r` [N m] (3.5e-3 kgf m).
+/// Coulomb friction of the rig, `C_u = C_r` \[N m\] (3.5e-3 kgf m).
 pub const C_FRICTION: f64 = 3.5e-3 * G0;
 
 const RU0: f64 = 0.035;
@@ -69,7 +69,7 @@ impl ParamType for Feedback {
     }
 }
 
-/// The tension set point of the paper's start-up [N] (0.5 kgf).
+/// The tension set point of the paper's start-up \[N\] (0.5 kgf).
 pub const TENSION_REF_DEFAULT: f64 = T_REF0;
 
 param_table! {
@@ -197,7 +197,8 @@ impl ControllerParams {
             ));
         }
         let song = p.song_estimator();
-        let r = song.discrete_spectral_radius(T_s).map_err(|m| format!("Song filter at sample_period = {T_s} s: {m}"))?;
+        let r =
+            song.discrete_spectral_radius(T_s).map_err(|m| format!("Song filter at sample_period = {T_s} s: {m}"))?;
         if r >= 1.0 {
             e.push(format!(
                 "sample_period = {T_s} s makes the discretised Song filter unstable: spectral radius \

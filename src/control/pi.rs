@@ -22,25 +22,20 @@ use serde::{Deserialize, Serialize};
 /// after the time a free integrator would need to unwind.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PiController {
-    /// Proportional gain [output unit / error unit].
+    /// Proportional gain \[output unit / error unit\].
     pub K_p: f64,
-    /// Integral gain [output unit / (error unit · s)].
+    /// Integral gain \[output unit / (error unit · s)\].
     pub K_i: f64,
     /// Output limit (> 0); the output is clamped to `[−u_max, u_max]`.
     pub u_max: f64,
-    /// Integral term `I` [output unit].
+    /// Integral term `I` \[output unit\].
     pub integral: f64,
 }
 
 impl PiController {
     /// A PI law with zero integral state.
     pub fn new(K_p: f64, K_i: f64, u_max: f64) -> Self {
-        PiController {
-            K_p,
-            K_i,
-            u_max,
-            integral: 0.0,
-        }
+        PiController { K_p, K_i, u_max, integral: 0.0 }
     }
 
     /// Output before saturation, `K_p e + I`.
@@ -112,11 +107,7 @@ mod tests {
         // the integrator stopped winding once saturated: the unsaturated output first reached
         // u_max when I = u_max − K_p e_big = 5.587 V, and I must have stayed within one step of it
         let i_stop = u_max - K_p * e_big;
-        assert!(
-            pi.integral <= i_stop + T_s * K_i * e_big + 1e-12,
-            "I = {}",
-            pi.integral
-        );
+        assert!(pi.integral <= i_stop + T_s * K_i * e_big + 1e-12, "I = {}", pi.integral);
         assert!(pi.integral >= i_stop - 1e-12);
         // a free integrator would hold K_i e_big · 5 s = 251 V and need > 400 s to unwind with
         // e = −1 N; with anti-windup the output leaves the limit at the first sample

@@ -8,26 +8,22 @@ use serde::{Deserialize, Serialize};
 /// Paper defaults: 0 m/s for 0-2 s, +0.7 m/s² for 2-7 s, 3.5 m/s afterwards.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SpeedProfile {
-    /// Time at rest before the ramp starts [s].
+    /// Time at rest before the ramp starts \[s\].
     pub t_hold: f64,
-    /// Ramp acceleration [m/s²] (≥ 0).
+    /// Ramp acceleration \[m/s²\] (≥ 0).
     pub accel: f64,
-    /// Final speed [m/s] (≥ 0).
+    /// Final speed \[m/s\] (≥ 0).
     pub v_final: f64,
 }
 
 impl Default for SpeedProfile {
     fn default() -> Self {
-        SpeedProfile {
-            t_hold: 2.0,
-            accel: 0.7,
-            v_final: 3.5,
-        }
+        SpeedProfile { t_hold: 2.0, accel: 0.7, v_final: 3.5 }
     }
 }
 
 impl SpeedProfile {
-    /// Reference surface speed at time `t` [m/s].
+    /// Reference surface speed at time `t` \[m/s\].
     pub fn velocity(&self, t: f64) -> f64 {
         if t <= self.t_hold {
             0.0
@@ -36,7 +32,7 @@ impl SpeedProfile {
         }
     }
 
-    /// Reference surface acceleration at time `t` [m/s²] (right derivative).
+    /// Reference surface acceleration at time `t` \[m/s²\] (right derivative).
     pub fn acceleration(&self, t: f64) -> f64 {
         if t < self.t_hold || self.accel * (t - self.t_hold) >= self.v_final {
             0.0
@@ -45,7 +41,7 @@ impl SpeedProfile {
         }
     }
 
-    /// Time at which the ramp reaches `v_final` [s] (`t_hold` if `v_final = 0`,
+    /// Time at which the ramp reaches `v_final` \[s\] (`t_hold` if `v_final = 0`,
     /// infinite if `accel = 0` and `v_final > 0`).
     pub fn ramp_end(&self) -> f64 {
         if self.v_final <= 0.0 {
@@ -78,11 +74,7 @@ mod tests {
 
     #[test]
     fn zero_acceleration_stays_at_rest() {
-        let p = SpeedProfile {
-            t_hold: 0.0,
-            accel: 0.0,
-            v_final: 3.5,
-        };
+        let p = SpeedProfile { t_hold: 0.0, accel: 0.0, v_final: 3.5 };
         assert_eq!(p.velocity(100.0), 0.0);
         assert!(p.ramp_end().is_infinite());
     }

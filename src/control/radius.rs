@@ -14,39 +14,39 @@ use std::f64::consts::PI;
 /// `min(R_r0, R_core)` (a rewind roll turning backwards cannot lose more web than it gained).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RadiusEstimator {
-    /// Initial unwind radius [m].
+    /// Initial unwind radius \[m\].
     pub R_u0: f64,
-    /// Initial rewind radius [m].
+    /// Initial rewind radius \[m\].
     pub R_r0: f64,
-    /// Web thickness [m].
+    /// Web thickness \[m\].
     pub h: f64,
-    /// Core radius [m].
+    /// Core radius \[m\].
     pub R_core: f64,
-    /// Fixed (motor + hub) inertia of the unwind drive [kg m²].
+    /// Fixed (motor + hub) inertia of the unwind drive \[kg m²\].
     pub J_fix_u: f64,
-    /// Web density [kg/m³].
+    /// Web density \[kg/m³\].
     pub rho: f64,
-    /// Web width [m].
+    /// Web width \[m\].
     pub w: f64,
 }
 
 impl RadiusEstimator {
-    /// Unwind radius estimate from the unwind angle [m] (29).
+    /// Unwind radius estimate from the unwind angle \[m\] (29).
     pub fn unwind_radius(&self, theta_u: f64) -> f64 {
         (self.R_u0 - self.h * theta_u / (2.0 * PI)).max(self.R_core)
     }
 
-    /// Rewind radius estimate from the rewind angle [m] (30).
+    /// Rewind radius estimate from the rewind angle \[m\] (30).
     pub fn rewind_radius(&self, theta_r: f64) -> f64 {
         (self.R_r0 + self.h * theta_r / (2.0 * PI)).max(self.R_r0.min(self.R_core))
     }
 
-    /// Inertia of the unwind roll of radius `R` [kg m²].
+    /// Inertia of the unwind roll of radius `R` \[kg m²\].
     pub fn inertia(&self, R: f64) -> f64 {
         self.J_fix_u + 0.5 * PI * self.rho * self.w * (R.powi(4) - self.R_core.powi(4))
     }
 
-    /// `Ĵ_u` at the unwind angle `theta_u` [kg m²].
+    /// `Ĵ_u` at the unwind angle `theta_u` \[kg m²\].
     pub fn unwind_inertia(&self, theta_u: f64) -> f64 {
         self.inertia(self.unwind_radius(theta_u))
     }

@@ -18,32 +18,26 @@ use crate::numerics::spectral_radius;
 /// (stable for `T_s < 2/ω_f`).
 ///
 /// **Voltage used in the formula**: the controller passes the voltage it commanded at the
-/// *previous* sample, `u_u[k−1]` (the one held by the drive up to `t_k`), so t̂[k] does not
+/// *previous* sample, `u_u[k−1]` (the one held by the drive up to `t_k`), so t̂\[k\] does not
 /// depend on `u_u[k]` and the tension loop has no algebraic loop.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SongEstimator {
-    /// Filter natural frequency ω_f [rad/s].
+    /// Filter natural frequency ω_f \[rad/s\].
     pub omega_f: f64,
     /// Filter damping ζ_f.
     pub zeta_f: f64,
-    /// Torque constant of the unwind drive [N m/V].
+    /// Torque constant of the unwind drive \[N m/V\].
     pub K_u: f64,
-    /// State: low-passed speed [rad/s].
+    /// State: low-passed speed \[rad/s\].
     pub y: f64,
-    /// State: filtered acceleration α̂ [rad/s²].
+    /// State: filtered acceleration α̂ \[rad/s²\].
     pub alpha: f64,
 }
 
 impl SongEstimator {
     /// Estimator with zero state.
     pub fn new(omega_f: f64, zeta_f: f64, K_u: f64) -> Self {
-        SongEstimator {
-            omega_f,
-            zeta_f,
-            K_u,
-            y: 0.0,
-            alpha: 0.0,
-        }
+        SongEstimator { omega_f, zeta_f, K_u, y: 0.0, alpha: 0.0 }
     }
 
     /// Steady state at the constant speed `omega`.
@@ -57,12 +51,12 @@ impl SongEstimator {
         self.y = omega - 2.0 * self.zeta_f * alpha / self.omega_f;
     }
 
-    /// Filtered acceleration α̂ [rad/s²].
+    /// Filtered acceleration α̂ \[rad/s²\].
     pub fn acceleration_estimate(&self) -> f64 {
         self.alpha
     }
 
-    /// Tension estimate (9) [N] from the voltage `u_u` (the previously commanded one, see above).
+    /// Tension estimate (9) \[N\] from the voltage `u_u` (the previously commanded one, see above).
     pub fn tension_estimate(&self, u_u: f64, J_hat: f64, R_hat: f64) -> f64 {
         (self.K_u * u_u + J_hat * self.alpha) / R_hat
     }
@@ -70,10 +64,7 @@ impl SongEstimator {
     /// Time derivatives `(dy/dt, dα̂/dt)`.
     pub fn derivatives(&self, omega: f64) -> [f64; 2] {
         let w = self.omega_f;
-        [
-            self.alpha,
-            w * w * (omega - self.y) - 2.0 * self.zeta_f * w * self.alpha,
-        ]
+        [self.alpha, w * w * (omega - self.y) - 2.0 * self.zeta_f * w * self.alpha]
     }
 
     /// One forward-Euler step of length `T_s` with `omega` held.

@@ -63,42 +63,19 @@ fn default_gains_match_procedures() {
         }
     }
     let w1 = 0.5 * (lo + hi);
-    assert!(
-        (w1 - 130.0).abs() < 1.0,
-        "tension crossover {w1} rad/s (paper: 130)"
-    );
+    assert!((w1 - 130.0).abs() < 1.0, "tension crossover {w1} rad/s (paper: 130)");
     let (K_pt, K_it) = pm_gains(G_t(w1, J_u, p.R_u0), w1);
-    assert!(
-        close(p.K_pt, K_pt, 5e-3),
-        "K_pt {} vs procedure {K_pt}",
-        p.K_pt
-    );
-    assert!(
-        close(p.K_it, K_it, 5e-3),
-        "K_it {} vs procedure {K_it}",
-        p.K_it
-    );
+    assert!(close(p.K_pt, K_pt, 5e-3), "K_pt {} vs procedure {K_pt}", p.K_pt);
+    assert!(close(p.K_it, K_it, 5e-3), "K_it {} vs procedure {K_it}", p.K_it);
     assert!(close(p.K_pt, 0.04413, 1e-12) && close(p.K_it, 0.5019, 1e-12));
     // §3 speed loop: φ_m = 85° would need −90°, approached only asymptotically; the paper's
     // ω₁ = 80 rad/s (∠ = −85°) is used
     let J_r = rad.inertia(p.R_r0);
     let g = G_s(80.0, J_r, p.R_r0);
-    assert!(
-        (g.arg().to_degrees() + 85.0).abs() < 0.5,
-        "{}",
-        g.arg().to_degrees()
-    );
+    assert!((g.arg().to_degrees() + 85.0).abs() < 0.5, "{}", g.arg().to_degrees());
     let (K_ps, K_is) = pm_gains(g, 80.0);
-    assert!(
-        close(p.K_ps, K_ps, 5e-3),
-        "K_ps {} vs procedure {K_ps}",
-        p.K_ps
-    );
-    assert!(
-        close(p.K_is, K_is, 5e-3),
-        "K_is {} vs procedure {K_is}",
-        p.K_is
-    );
+    assert!(close(p.K_ps, K_ps, 5e-3), "K_ps {} vs procedure {K_ps}", p.K_ps);
+    assert!(close(p.K_is, K_is, 5e-3), "K_is {} vs procedure {K_is}", p.K_is);
     assert!(close(p.K_ps, 0.3686, 1e-12) && close(p.K_is, 2.580, 1e-12));
 }
 
@@ -139,15 +116,7 @@ struct Rig {
 impl Rig {
     fn new() -> Rig {
         // α = 0.7 m/s² / R_u0 = 20 rad/s²: the paper's ramp
-        Rig {
-            J: 7.355e-4,
-            R: 0.035,
-            b: B_FRICTION,
-            C: C_FRICTION,
-            K_u: 0.01 * G0,
-            u: 1.4,
-            alpha: 20.0,
-        }
+        Rig { J: 7.355e-4, R: 0.035, b: B_FRICTION, C: C_FRICTION, K_u: 0.01 * G0, u: 1.4, alpha: 20.0 }
     }
     fn omega(&self, t: f64) -> f64 {
         self.alpha * t
@@ -158,10 +127,7 @@ impl Rig {
 }
 
 fn observer(gamma: bool, b_hat: f64, C_hat: f64) -> PiObserver {
-    let mut p = ControllerParams {
-        inertia_compensation: gamma,
-        ..Default::default()
-    };
+    let mut p = ControllerParams { inertia_compensation: gamma, ..Default::default() };
     p.b_hat = b_hat;
     p.C_hat = C_hat;
     p.pi_observer()
@@ -169,13 +135,7 @@ fn observer(gamma: bool, b_hat: f64, C_hat: f64) -> PiObserver {
 
 /// Run the discrete observer from its rest steady state for `n` samples of `T_s` on the rig's
 /// ramp; returns the observer at sample n and `(t_k, t̂_k, t_k true)` at every sample.
-fn run_observer(
-    mut o: PiObserver,
-    rig: &Rig,
-    J_hat: f64,
-    T_s: f64,
-    n: u64,
-) -> (PiObserver, Vec<(f64, f64, f64)>) {
+fn run_observer(mut o: PiObserver, rig: &Rig, J_hat: f64, T_s: f64, n: u64) -> (PiObserver, Vec<(f64, f64, f64)>) {
     o.set_steady_state(0.0, rig.u);
     let mut out = Vec::with_capacity(n as usize + 1);
     for k in 0..=n {
@@ -197,18 +157,12 @@ fn table_fig2_torque_observer_converges_to_K_u_u() {
     let w = rig.omega(t_end);
     // T̂ → K_u u_u = R t − J α − b ω − C: a torque, not the tension
     let T_hat = o.torque_estimate(w);
-    assert!(
-        (T_hat - rig.K_u * rig.u).abs() < 1e-6 * rig.K_u * rig.u,
-        "T̂ = {T_hat}"
-    );
+    assert!((T_hat - rig.K_u * rig.u).abs() < 1e-6 * rig.K_u * rig.u, "T̂ = {T_hat}");
     let expect = rig.R * rig.tension(t_end) - rig.J * rig.alpha - rig.b * w - rig.C;
     assert!((T_hat - expect).abs() < 1e-6 * expect);
     let (_, t_hat, t_true) = *hist.last().unwrap();
     assert!((t_hat - rig.K_u * rig.u / rig.R).abs() < 1e-6 * t_hat);
-    assert!(
-        t_true - t_hat > 1.0,
-        "Fig. 2 misses friction and inertia by > 1 N"
-    );
+    assert!(t_true - t_hat > 1.0, "Fig. 2 misses friction and inertia by > 1 N");
 }
 
 #[test]
@@ -217,10 +171,7 @@ fn table_fig3_and_song_converge_to_inertia_compensated_value() {
     let (_, hist) = run_observer(observer(true, 0.0, 0.0), &rig, rig.J, 1e-3, 10_000);
     let expect = (rig.K_u * rig.u + rig.J * rig.alpha) / rig.R; // (14)
     let (_, t_hat, _) = *hist.last().unwrap();
-    assert!(
-        (t_hat - expect).abs() < 1e-6 * expect,
-        "{t_hat} vs {expect}"
-    );
+    assert!((t_hat - expect).abs() < 1e-6 * expect, "{t_hat} vs {expect}");
     // Song's formula with the same inputs (u_u held, so u_u[k−1] = u_u)
     let mut s = ControllerParams::default().song_estimator();
     s.set_steady_state(0.0);
@@ -229,10 +180,7 @@ fn table_fig3_and_song_converge_to_inertia_compensated_value() {
         s.step(T_s, rig.omega(k as f64 * T_s));
     }
     let t_song = s.tension_estimate(rig.u, rig.J, rig.R);
-    assert!(
-        (t_song - expect).abs() < 1e-6 * expect,
-        "{t_song} vs {expect}"
-    );
+    assert!((t_song - expect).abs() < 1e-6 * expect, "{t_song} vs {expect}");
 }
 
 #[test]
@@ -244,15 +192,9 @@ fn table_fig4_matched_estimates_true_tension_while_speed_grows() {
     assert!(err(0) > 0.3, "initial inertia step Jα/R = 0.42 N");
     assert!(err(1000) < 0.05 * err(0));
     for &(t, t_hat, t_true) in &hist[5000..] {
-        assert!(
-            (t_true - t_hat).abs() < 1e-9 * t_true,
-            "t = {t}: {t_hat} vs {t_true}"
-        );
+        assert!((t_true - t_hat).abs() < 1e-9 * t_true, "t = {t}: {t_hat} vs {t_true}");
     }
-    assert!(
-        hist[10_000].2 > hist[5000].2 + 0.1,
-        "true tension grows with ω (bω/R)"
-    );
+    assert!(hist[10_000].2 > hist[5000].2 + 0.1, "true tension grows with ω (bω/R)");
 }
 
 #[test]
@@ -270,8 +212,7 @@ fn table_error_formula_with_mismatched_parameters() {
         let g = if gamma { 1.0 } else { 0.0 };
         let (_, hist) = run_observer(observer(gamma, b_hat, C_hat), &rig, J_hat, 1e-3, 10_000);
         for &(t, t_hat, t_true) in &hist[6000..] {
-            let formula =
-                (rig.C - C_hat) + (rig.J - g * J_hat) * rig.alpha + (rig.b - b_hat) * rig.omega(t);
+            let formula = (rig.C - C_hat) + (rig.J - g * J_hat) * rig.alpha + (rig.b - b_hat) * rig.omega(t);
             let got = rig.R * (t_true - t_hat);
             assert!(
                 (got - formula).abs() <= 1e-6 * formula.abs(),
@@ -295,27 +236,18 @@ fn continuous_ramp_steady_state_is_a_discrete_steady_state() {
             let w = rig.omega(t);
             let mut star = o0;
             star.set_ramp_steady_state(w, rig.alpha, rig.u);
-            assert!(
-                (o.omega_hat - star.omega_hat).abs() < 1e-9 * (1.0 + w),
-                "k={k}"
-            );
+            assert!((o.omega_hat - star.omega_hat).abs() < 1e-9 * (1.0 + w), "k={k}");
             assert!((o.z - star.z).abs() < 1e-12, "k={k}");
             assert!((o.x_f - star.x_f).abs() < 1e-9 * (1.0 + w), "k={k}");
             let t_hat = o.tension_estimate(w, rig.J, rig.R);
-            assert!(
-                (t_hat - rig.tension(t)).abs() < 1e-10 * rig.tension(t),
-                "k={k}"
-            );
+            assert!((t_hat - rig.tension(t)).abs() < 1e-10 * rig.tension(t), "k={k}");
             o.step(T_s, w, rig.u, rig.J);
         }
         // and Song's filter
         let mut s = ControllerParams::default().song_estimator();
         s.set_ramp_steady_state(0.0, rig.alpha);
         for k in 0..2000u64 {
-            assert!(
-                (s.acceleration_estimate() - rig.alpha).abs() < 1e-9,
-                "k={k}"
-            );
+            assert!((s.acceleration_estimate() - rig.alpha).abs() < 1e-9, "k={k}");
             s.step(T_s, rig.omega(k as f64 * T_s));
         }
     }
@@ -339,51 +271,27 @@ fn observer_error_decay_recovers_tau_o_and_T_f() {
     let y = DVector::from_fn(n, |i, _| eps[i + 3]);
     let coef = A.clone().svd(true, true).solve(&y, 1e-300).unwrap();
     let comp = Matrix3::new(coef[0], coef[1], coef[2], 1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
-    let mut lam: Vec<Complex<f64>> = comp
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| (z - 1.0) / T_s)
-        .collect();
+    let mut lam: Vec<Complex<f64>> = comp.complex_eigenvalues().iter().map(|z| (z - 1.0) / T_s).collect();
     lam.sort_by(|a, b| a.re.partial_cmp(&b.re).unwrap());
     let T_f = -1.0 / lam[0].re;
     let tau_1 = -1.0 / lam[1].re;
     let tau_2 = -1.0 / lam[2].re;
-    assert!(
-        (T_f - 0.015).abs() < 0.01 * 0.015,
-        "T_f = {T_f}, poles {lam:?}"
-    );
-    assert!(
-        (tau_1 - 0.15).abs() < 0.01 * 0.15,
-        "τ_o = {tau_1}, poles {lam:?}"
-    );
-    assert!(
-        (tau_2 - 0.15).abs() < 0.01 * 0.15,
-        "τ_o = {tau_2}, poles {lam:?}"
-    );
-    assert!(
-        lam.iter().all(|l| l.im.abs() < 0.05 * l.re.abs()),
-        "real poles: {lam:?}"
-    );
+    assert!((T_f - 0.015).abs() < 0.01 * 0.015, "T_f = {T_f}, poles {lam:?}");
+    assert!((tau_1 - 0.15).abs() < 0.01 * 0.15, "τ_o = {tau_1}, poles {lam:?}");
+    assert!((tau_2 - 0.15).abs() < 0.01 * 0.15, "τ_o = {tau_2}, poles {lam:?}");
+    assert!(lam.iter().all(|l| l.im.abs() < 0.05 * l.re.abs()), "real poles: {lam:?}");
     // and the fit really describes the data
     let resid = (&A * &coef - &y).norm() / y.norm();
     assert!(resid < 1e-8, "{resid}");
 }
 
 fn rk4_observer(o: &mut PiObserver, h: f64, t: f64, rig: &Rig, J: f64) {
-    let f = |o: &PiObserver, t: f64| o.derivatives(rig.omega(t), rig.u, J);
-    let add = |o: &PiObserver, d: [f64; 3], s: f64| {
-        let mut p = *o;
-        p.omega_hat += s * d[0];
-        p.z += s * d[1];
-        p.x_f += s * d[2];
-        p
-    };
-    let k1 = f(o, t);
-    let k2 = f(&add(o, k1, h / 2.0), t + h / 2.0);
-    let k3 = f(&add(o, k2, h / 2.0), t + h / 2.0);
-    let k4 = f(&add(o, k3, h), t + h);
-    let d = [0, 1, 2].map(|i| (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0);
-    *o = add(o, d, h);
+    let x = crate::numerics::rk4_step(t, &[o.omega_hat, o.z, o.x_f], h, |t, x| {
+        let p = PiObserver { omega_hat: x[0], z: x[1], x_f: x[2], ..*o };
+        Ok::<_, ()>(p.derivatives(rig.omega(t), rig.u, J))
+    })
+    .unwrap();
+    (o.omega_hat, o.z, o.x_f) = (x[0], x[1], x[2]);
 }
 
 #[test]
@@ -405,11 +313,7 @@ fn discrete_observer_matches_continuous_within_O_Ts() {
     let mut errs = Vec::new();
     for (T_s, stride) in [(1e-3, 1usize), (5e-4, 2), (2.5e-4, 4)] {
         let (_, hist) = run_observer(o0, &rig, rig.J, T_s, (0.5 / T_s).round() as u64);
-        let e = reference
-            .iter()
-            .enumerate()
-            .map(|(j, r)| (hist[j * stride].1 - r).abs())
-            .fold(0.0, f64::max);
+        let e = reference.iter().enumerate().map(|(j, r)| (hist[j * stride].1 - r).abs()).fold(0.0, f64::max);
         errs.push(e);
     }
     // O(T_s): small at the default T_s relative to the 0.42 N transient, halving with T_s
@@ -429,18 +333,13 @@ fn pi_loop(K_p: f64, K_i: f64, plant: (f64, f64, f64), r: f64, T_s: Option<f64>)
     match T_s {
         None => {
             let h = 1e-5;
-            let f = |y: f64, I: f64| [(g * (K_p * (r - y) + I) - b * y) / J, K_i * (r - y)];
-            let (mut y, mut I) = (0.0, 0.0);
+            let f = |x: &[f64; 2]| [(g * (K_p * (r - x[0]) + x[1]) - b * x[0]) / J, K_i * (r - x[0])];
+            let mut x = [0.0, 0.0];
             for i in 0..=100_000u64 {
                 if i % 100 == 0 {
-                    ys.push(y);
+                    ys.push(x[0]);
                 }
-                let k1 = f(y, I);
-                let k2 = f(y + h / 2.0 * k1[0], I + h / 2.0 * k1[1]);
-                let k3 = f(y + h / 2.0 * k2[0], I + h / 2.0 * k2[1]);
-                let k4 = f(y + h * k3[0], I + h * k3[1]);
-                y += h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
-                I += h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
+                x = crate::numerics::rk4_step(0.0, &x, h, |_, x| Ok::<_, ()>(f(x))).unwrap();
             }
         }
         Some(T_s) => {
@@ -467,25 +366,17 @@ fn discrete_pi_laws_match_continuous_within_O_Ts() {
     let p = ControllerParams::default();
     // speed loop on the rewind roll (J_r, K_r, b_r), and the tension gains on a first-order
     // stand-in of the tension loop (τ = 50 ms)
-    for (K_p, K_i, plant, r) in [
-        (p.K_ps, p.K_is, (6.783e-4, p.K_r, B_FRICTION), 10.0),
-        (p.K_pt, p.K_it, (0.05, 100.0, 1.0), 4.9),
-    ] {
+    for (K_p, K_i, plant, r) in
+        [(p.K_ps, p.K_is, (6.783e-4, p.K_r, B_FRICTION), 10.0), (p.K_pt, p.K_it, (0.05, 100.0, 1.0), 4.9)]
+    {
         let cont = pi_loop(K_p, K_i, plant, r, None);
         // the continuous loop settles at the reference (integral action)
-        assert!(
-            (cont.last().unwrap() - r).abs() < 0.01 * r,
-            "{}",
-            cont.last().unwrap()
-        );
+        assert!((cont.last().unwrap() - r).abs() < 0.01 * r, "{}", cont.last().unwrap());
         let errs: Vec<f64> = [1e-3, 5e-4, 2.5e-4]
             .iter()
             .map(|&T_s| {
                 let d = pi_loop(K_p, K_i, plant, r, Some(T_s));
-                d.iter()
-                    .zip(&cont)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max)
+                d.iter().zip(&cont).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
             })
             .collect();
         assert!(errs[0] < 0.05 * r, "{errs:?}");
@@ -501,11 +392,7 @@ fn discrete_pi_laws_match_continuous_within_O_Ts() {
 // ---------------------------------------------------------------------------------------------
 
 fn rest_inputs(t_m: f64) -> ControllerInputs {
-    ControllerInputs {
-        tension_meas: t_m,
-        tension_ref: T_REF,
-        ..Default::default()
-    }
+    ControllerInputs { tension_meas: t_m, tension_ref: T_REF, ..Default::default() }
 }
 
 #[test]
@@ -513,64 +400,27 @@ fn bumpless_start_at_rest() {
     // (params, plant's t(0) of MODEL §5, expected u_u(0), u_r(0), t̂(0)) in kgf-friendly numbers:
     // Case 4: u_u = (0.035·0.5 − 0.0035)/0.01 = 1.4 V, u_r = 0.0125·0.5/0.01 = 0.625 V
     // Case 1: u_u = 1.75 V, t(0) = 0.6 kgf, u_r = 0.75 V
-    let song = ControllerParams {
-        feedback: Feedback::Song,
-        ..Default::default()
-    };
-    let lc = ControllerParams {
-        feedback: Feedback::LoadCell,
-        ..Default::default()
-    };
+    let song = ControllerParams { feedback: Feedback::Song, ..Default::default() };
+    let lc = ControllerParams { feedback: Feedback::LoadCell, ..Default::default() };
     let cases = [
-        (
-            ControllerParams::case(4).unwrap(),
-            0.5 * G0,
-            1.4,
-            0.625,
-            T_REF,
-        ),
-        (
-            ControllerParams::case(3).unwrap(),
-            0.5 * G0,
-            1.4,
-            0.625,
-            T_REF,
-        ),
-        (
-            ControllerParams::case(2).unwrap(),
-            0.5 * G0,
-            1.4,
-            0.625,
-            T_REF,
-        ),
-        (
-            ControllerParams::case(1).unwrap(),
-            0.6 * G0,
-            1.75,
-            0.75,
-            T_REF,
-        ),
+        (ControllerParams::case(4).unwrap(), 0.5 * G0, 1.4, 0.625, T_REF),
+        (ControllerParams::case(3).unwrap(), 0.5 * G0, 1.4, 0.625, T_REF),
+        (ControllerParams::case(2).unwrap(), 0.5 * G0, 1.4, 0.625, T_REF),
+        (ControllerParams::case(1).unwrap(), 0.6 * G0, 1.75, 0.75, T_REF),
         // Song has no friction term: u_u = R t_ref / K_u makes its t̂(0) = t_ref
         (song, 0.6 * G0, 1.75, 0.75, T_REF),
         // load cell, Ĉ = C_s: t(0) = t_ref; t̂(0) from the PI observer equals t_m(0) here
         (lc, 0.5 * G0, 1.4, 0.625, 0.5 * G0),
     ];
     for (p, t_m, u_u0, u_r0, t_hat0) in cases {
-        let name = format!(
-            "{:?} γ={} b̂={} Ĉ={}",
-            p.feedback, p.inertia_compensation, p.b_hat, p.C_hat
-        );
+        let name = format!("{:?} γ={} b̂={} Ĉ={}", p.feedback, p.inertia_compensation, p.b_hat, p.C_hat);
         let mut c = Controller::new(p).unwrap();
         let inp = rest_inputs(t_m);
         c.initialize(&inp);
         let y0 = c.outputs(0, &inp);
         assert!((y0.u_u - u_u0).abs() < 1e-12, "{name}: u_u(0) = {}", y0.u_u);
         assert!((y0.u_r - u_r0).abs() < 1e-12, "{name}: u_r(0) = {}", y0.u_r);
-        assert!(
-            (y0.tension_est - t_hat0).abs() < 1e-12,
-            "{name}: t̂(0) = {}",
-            y0.tension_est
-        );
+        assert!((y0.tension_est - t_hat0).abs() < 1e-12, "{name}: t̂(0) = {}", y0.tension_est);
         assert_eq!(y0.R_u_est, 0.035);
         assert_eq!(y0.R_r_est, 0.0125);
         assert_eq!(y0.v_ref, 0.0);
@@ -578,11 +428,7 @@ fn bumpless_start_at_rest() {
         // constant rest inputs: nothing moves until the ramp starts at t_hold = 2 s
         for k in 0..=2000u64 {
             let y = c.outputs(k, &inp);
-            for (a, b) in [
-                (y.u_u, y0.u_u),
-                (y.u_r, y0.u_r),
-                (y.tension_est, y0.tension_est),
-            ] {
+            for (a, b) in [(y.u_u, y0.u_u), (y.u_r, y0.u_r), (y.tension_est, y0.tension_est)] {
                 assert!((a - b).abs() < 1e-12, "{name}: k={k}: {a} vs {b}");
             }
             c.sample(k, &inp);
@@ -616,10 +462,7 @@ fn bumpless_start_at_constant_speed() {
     // observer and tension loop at rest with ω_u held constant
     for k in 0..500u64 {
         let y = c.outputs(k, &inp);
-        assert!(
-            (y.u_u - u_u0).abs() < 1e-10 && (y.tension_est - T_REF).abs() < 1e-10,
-            "k={k}"
-        );
+        assert!((y.u_u - u_u0).abs() < 1e-10 && (y.tension_est - T_REF).abs() < 1e-10, "k={k}");
         c.sample(k, &inp);
     }
 }
@@ -630,13 +473,7 @@ fn outputs_are_pure_and_time_is_k_times_Ts() {
     let inp = rest_inputs(T_REF);
     c.initialize(&inp);
     let before = c.clone();
-    let moving = ControllerInputs {
-        omega_u: 5.0,
-        omega_r: 3.0,
-        theta_u: 1.0,
-        theta_r: 2.0,
-        ..inp
-    };
+    let moving = ControllerInputs { omega_u: 5.0, omega_r: 3.0, theta_u: 1.0, theta_r: 2.0, ..inp };
     let a = c.outputs(4500, &moving);
     let b = c.outputs(4500, &moving);
     assert_eq!(a, b);
@@ -656,19 +493,13 @@ fn outputs_are_pure_and_time_is_k_times_Ts() {
 
 #[test]
 fn load_cell_feedback_uses_measurement_and_observer_monitors() {
-    let p = ControllerParams {
-        feedback: Feedback::LoadCell,
-        ..Default::default()
-    };
+    let p = ControllerParams { feedback: Feedback::LoadCell, ..Default::default() };
     let mut c = Controller::new(p.clone()).unwrap();
     let inp = rest_inputs(T_REF);
     c.initialize(&inp);
     let y0 = c.outputs(0, &inp);
     // a 1 N rise of the measured tension lowers the brake voltage by K_pt · 1 N at once
-    let high = ControllerInputs {
-        tension_meas: T_REF + 1.0,
-        ..inp
-    };
+    let high = ControllerInputs { tension_meas: T_REF + 1.0, ..inp };
     let y1 = c.outputs(0, &high);
     assert!((y0.u_u - y1.u_u - p.K_pt).abs() < 1e-12);
     // the observer estimate does not see the load cell
@@ -681,18 +512,12 @@ fn load_cell_feedback_uses_measurement_and_observer_monitors() {
 
 #[test]
 fn song_formula_uses_previous_commanded_voltage() {
-    let p = ControllerParams {
-        feedback: Feedback::Song,
-        ..Default::default()
-    };
+    let p = ControllerParams { feedback: Feedback::Song, ..Default::default() };
     let mut c = Controller::new(p.clone()).unwrap();
     let inp = rest_inputs(T_REF);
     c.initialize(&inp);
     // a set-point step changes u_u at k = 0 but t̂(0) still uses the voltage before it
-    let step = ControllerInputs {
-        tension_ref: T_REF + 1.0,
-        ..inp
-    };
+    let step = ControllerInputs { tension_ref: T_REF + 1.0, ..inp };
     let y0 = c.outputs(0, &step);
     assert!((y0.tension_est - T_REF).abs() < 1e-12);
     assert!((y0.u_u - (1.75 + p.K_pt)).abs() < 1e-12);
@@ -704,18 +529,12 @@ fn song_formula_uses_previous_commanded_voltage() {
 
 #[test]
 fn saturation_and_anti_windup_in_the_controller() {
-    let p = ControllerParams {
-        feedback: Feedback::LoadCell,
-        ..Default::default()
-    };
+    let p = ControllerParams { feedback: Feedback::LoadCell, ..Default::default() };
     let mut c = Controller::new(p.clone()).unwrap();
     let inp = rest_inputs(T_REF);
     c.initialize(&inp);
     // an unreachable set point for 3 s: u_u pinned at +10 V, integral never beyond 10 V
-    let high = ControllerInputs {
-        tension_ref: 100.0,
-        ..inp
-    };
+    let high = ControllerInputs { tension_ref: 100.0, ..inp };
     for k in 0..3000u64 {
         // saturated once K_pt·95 N + 1.4 V + K_it·95 N·t ≥ 10 V, i.e. after 0.092 s
         assert!(c.outputs(k, &high).u_u <= 10.0);
@@ -731,16 +550,9 @@ fn saturation_and_anti_windup_in_the_controller() {
     // back to the old set point: out of saturation at the first sample (the stored integral is
     // below u_max; a free integrator would hold 1.4 V + 0.5019·95·3 = 144 V)
     let y = c.outputs(3000, &inp);
-    assert!(
-        y.u_u < 10.0 - p.K_pt * e + 1e-3 * p.K_it * e + 1e-12,
-        "{}",
-        y.u_u
-    );
+    assert!(y.u_u < 10.0 - p.K_pt * e + 1e-3 * p.K_it * e + 1e-12, "{}", y.u_u);
     // and negative saturation
-    let low = ControllerInputs {
-        tension_ref: -100.0,
-        ..inp
-    };
+    let low = ControllerInputs { tension_ref: -100.0, ..inp };
     let mut c = Controller::new(p).unwrap();
     c.initialize(&inp);
     for k in 0..3000u64 {
@@ -795,21 +607,14 @@ fn anti_windup_bounds_recovery_time() {
     assert!((with[999] - 4.9).abs() < 0.01, "settled before the step");
     assert!(with[3999] > 990.0, "saturated: {}", with[3999]);
     let (t_aw, t_free) = (recovery(&with), recovery(&without));
-    assert!(
-        t_aw > 0.0 && t_aw < 1.0,
-        "recovery with anti-windup {t_aw} s"
-    );
+    assert!(t_aw > 0.0 && t_aw < 1.0, "recovery with anti-windup {t_aw} s");
     assert!(t_free > 3.0, "recovery of a free integrator {t_free} s");
 }
 
 #[test]
 fn initial_voltage_beyond_the_limit_is_clamped() {
     let mut c = Controller::new(ControllerParams::default()).unwrap();
-    let inp = ControllerInputs {
-        tension_meas: 100.0,
-        tension_ref: 100.0,
-        ..Default::default()
-    };
+    let inp = ControllerInputs { tension_meas: 100.0, tension_ref: 100.0, ..Default::default() };
     c.initialize(&inp);
     let y = c.outputs(0, &inp);
     assert_eq!(y.u_u, 10.0);
@@ -827,10 +632,7 @@ fn validate_names_parameter_and_bound() {
     type Edit = fn(&mut ControllerParams);
     let cases: Vec<(Edit, &str)> = vec![
         (|p| p.sample_period = 0.0, "sample_period = 0 s must be > 0 s"),
-        (
-            |p| p.sample_period = f64::NAN,
-            "sample_period = NaN s must be finite",
-        ),
+        (|p| p.sample_period = f64::NAN, "sample_period = NaN s must be finite"),
         (|p| p.K_pt = -1.0, "K_pt = -1 V/N must be >= 0 V/N"),
         (|p| p.K_it = f64::INFINITY, "K_it = inf V/(N.s) must be finite"),
         (|p| p.K_ps = f64::NAN, "K_ps"),
@@ -881,27 +683,18 @@ fn validate_names_parameter_and_bound() {
         assert!(Controller::new(p).is_err());
     }
     // the stability checks catch only what they should
-    let mut p = ControllerParams {
-        sample_period: 0.035,
-        ..Default::default()
-    };
+    let mut p = ControllerParams { sample_period: 0.035, ..Default::default() };
     let err = p.validate().unwrap_err();
     assert!(err.contains("PI observer") && err.contains("Song"), "{err}");
     p.sample_period = 0.02;
     assert!(p.validate().is_ok());
     // several errors are all reported
-    let mut p = ControllerParams {
-        u_max: -1.0,
-        ..Default::default()
-    };
+    let mut p = ControllerParams { u_max: -1.0, ..Default::default() };
     p.K_u = 0.0;
     let err = p.validate().unwrap_err();
     assert!(err.contains("u_max") && err.contains("K_u"), "{err}");
     // a tiny rho/w make the inertia range degenerate but valid
-    let p = ControllerParams {
-        rho: 0.0,
-        ..Default::default()
-    };
+    let p = ControllerParams { rho: 0.0, ..Default::default() };
     assert!(p.validate().is_ok());
 }
 
@@ -910,10 +703,7 @@ fn inputs_validate_names_variable() {
     let mut i = rest_inputs(T_REF);
     assert!(i.validate().is_ok());
     i.theta_r = f64::NAN;
-    assert_eq!(
-        i.validate().unwrap_err(),
-        "input theta_r = NaN must be finite"
-    );
+    assert_eq!(i.validate().unwrap_err(), "input theta_r = NaN must be finite");
 }
 
 #[test]
@@ -922,10 +712,7 @@ fn feedback_from_integer() {
     assert_eq!(Feedback::try_from(2), Ok(Feedback::Song));
     assert_eq!(Feedback::try_from(3), Ok(Feedback::LoadCell));
     let e = Feedback::try_from(0).unwrap_err();
-    assert!(
-        e.contains("feedback = 0") && e.contains("1") && e.contains("3"),
-        "{e}"
-    );
+    assert!(e.contains("feedback = 0") && e.contains("1") && e.contains("3"), "{e}");
     assert!(Feedback::try_from(4).is_err());
     assert_eq!(i32::from(Feedback::LoadCell), 3);
 }
@@ -962,12 +749,9 @@ fn closed_loop(p: ControllerParams) -> [f64; 4] {
     let C_hat = p.C_hat;
     let lc = p.feedback == Feedback::LoadCell;
     let mut c = Controller::new(p).unwrap();
-    let t0 = if lc {
-        T_REF
-    } else {
-        T_REF + (C_FRICTION - C_hat) / 0.035
-    };
-    let mut plant = crate::plant::Plant::new(crate::plant::PlantParams { tension_0: t0, ..Default::default() }).unwrap();
+    let t0 = if lc { T_REF } else { T_REF + (C_FRICTION - C_hat) / 0.035 };
+    let mut plant =
+        crate::plant::Plant::new(crate::plant::PlantParams { tension_0: t0, ..Default::default() }).unwrap();
     let read = |pl: &crate::plant::Plant| {
         let y = pl.outputs();
         ControllerInputs {
@@ -998,41 +782,20 @@ fn closed_loop(p: ControllerParams) -> [f64; 4] {
 #[test]
 fn closed_loop_reproduces_reference_table() {
     // MODEL.md §5 reference values (kgf) of an independent simulation
-    let lc = ControllerParams {
-        feedback: Feedback::LoadCell,
-        ..Default::default()
-    };
+    let lc = ControllerParams { feedback: Feedback::LoadCell, ..Default::default() };
     let table = [
-        (
-            ControllerParams::case(1).unwrap(),
-            [0.600, 0.721, 0.814, 0.802],
-        ),
-        (
-            ControllerParams::case(2).unwrap(),
-            [0.500, 0.620, 0.709, 0.690],
-        ),
-        (
-            ControllerParams::case(3).unwrap(),
-            [0.500, 0.567, 0.579, 0.516],
-        ),
-        (
-            ControllerParams::case(4).unwrap(),
-            [0.500, 0.524, 0.530, 0.509],
-        ),
+        (ControllerParams::case(1).unwrap(), [0.600, 0.721, 0.814, 0.802]),
+        (ControllerParams::case(2).unwrap(), [0.500, 0.620, 0.709, 0.690]),
+        (ControllerParams::case(3).unwrap(), [0.500, 0.567, 0.579, 0.516]),
+        (ControllerParams::case(4).unwrap(), [0.500, 0.524, 0.530, 0.509]),
         (lc, [0.500, 0.524, 0.530, 0.509]),
     ];
     for (p, expect) in table {
-        let name = format!(
-            "{:?} γ={} b̂={} Ĉ={}",
-            p.feedback, p.inertia_compensation, p.b_hat, p.C_hat
-        );
+        let name = format!("{:?} γ={} b̂={} Ĉ={}", p.feedback, p.inertia_compensation, p.b_hat, p.C_hat);
         let got = closed_loop(p);
         eprintln!("{name}: {got:?} (reference {expect:?})");
         for i in 0..4 {
-            assert!(
-                (got[i] - expect[i]).abs() < 0.002,
-                "{name}: {got:?} vs {expect:?}"
-            );
+            assert!((got[i] - expect[i]).abs() < 0.002, "{name}: {got:?} vs {expect:?}");
         }
     }
 }

@@ -3,9 +3,7 @@
 
 use super::gains::{design_observer, design_pi, ObserverDesign, PiDesign};
 use super::linear::{jacobian_exact, model23, LinearModel, OpPoint};
-use super::loops::{
-    speed_plant, tension_plant, ClosedLoop, PiGains, IN_ECC, IN_T_REF, IN_W_REF, OUT_T, OUT_W_R,
-};
+use super::loops::{speed_plant, tension_plant, ClosedLoop, PiGains, IN_ECC, IN_T_REF, IN_W_REF, OUT_T, OUT_W_R};
 use super::margins::{margins, Margins};
 use super::params::DesignConfig;
 use super::tf::{logspace, FreqResponse, Tf};
@@ -62,10 +60,10 @@ pub struct LinearReport {
     /// (23) as in MODEL.md §3, row-major
     pub A: [[f64; 3]; 3],
     pub B: [[f64; 2]; 3],
-    /// exact Jacobian A[0][2] = K R_r − t̄ R_r / L
+    /// exact Jacobian `A[0][2] = K R_r − t̄ R_r / L`
     pub A02_exact: f64,
     pub eigenvalues: Vec<(f64, f64)>,
-    /// slowest open-loop time constant −1/Re(λ) [s]
+    /// slowest open-loop time constant −1/Re(λ) \[s\]
     pub tau_slowest: f64,
 }
 
@@ -83,12 +81,12 @@ pub struct MimoReport {
     pub t_over_tref: TfReport,
     /// ω_r/ω_r,ref (Fig. 13)
     pub wr_over_wref: TfReport,
-    /// tension per unit eccentricity torque on the unwind shaft [N/(N m)]
+    /// tension per unit eccentricity torque on the unwind shaft \[N/(N m)\]
     pub t_over_ecc: TfReport,
     /// peak |T/T_ref| and its frequency (the closed-loop resonance)
     pub resonance_peak: f64,
     pub resonance_omega: f64,
-    /// lightly damped closed-loop pole pair: |Im λ| [rad/s] and its damping ratio
+    /// lightly damped closed-loop pole pair: |Im λ| \[rad/s\] and its damping ratio
     pub resonance_pole_omega: f64,
     pub resonance_pole_damping: f64,
 }
@@ -108,27 +106,27 @@ pub struct LifePoint {
     pub speed_crossings: Vec<f64>,
     pub mimo_stable: bool,
     pub resonance_omega: f64,
-    /// eccentricity frequency at the operating speed, V̄_r/R_u [rad/s]
+    /// eccentricity frequency at the operating speed, V̄_r/R_u \[rad/s\]
     pub eccentricity_omega: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
 pub struct EccentricityReport {
-    /// disturbance band = unwind roll speed over the start-up [rad/s]
+    /// disturbance band = unwind roll speed over the start-up \[rad/s\]
     pub band_min: f64,
     pub band_max: f64,
-    /// unwind radius at the end of the start-up [m]
+    /// unwind radius at the end of the start-up \[m\]
     pub R_u_end: f64,
     pub resonance_omega: f64,
     /// resonance / band_max
     pub separation_ratio: f64,
-    /// peak |Δt/d_u| over the band and its frequency [N/(N m)], and at the resonance
+    /// peak |Δt/d_u| over the band and its frequency \[N/(N m)\], and at the resonance
     pub gain_in_band_max: f64,
     pub gain_in_band_omega: f64,
     pub gain_at_resonance: f64,
     /// time (s), ω_u (rad/s) samples of the start-up
     pub startup: Vec<(f64, f64)>,
-    /// unwind radius [m] below which, at V̄_r, V̄_r/R_u exceeds the closed-loop resonance
+    /// unwind radius \[m\] below which, at V̄_r, V̄_r/R_u exceeds the closed-loop resonance
     pub life_crossing_R_u: Option<f64>,
     pub note: String,
 }
@@ -154,12 +152,7 @@ fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
 }
 
-fn loop_report(
-    plant: &Tf,
-    pi: PiDesign,
-    name: &str,
-    omega: &[f64],
-) -> Result<LoopReport, String> {
+fn loop_report(plant: &Tf, pi: PiDesign, name: &str, omega: &[f64]) -> Result<LoopReport, String> {
     let l = Tf::pi(pi.K_p, pi.K_i).mul(plant);
     let m = margins(&l)?;
     let mut cp = super::loops::closed_loop_poly(&l).roots()?;
@@ -236,23 +229,19 @@ pub fn startup_unwind_speed(cfg: &DesignConfig, dt_out: f64) -> Result<Vec<(f64,
         if r <= p.R_core {
             return Err(format!("unwind roll reaches its core during the start-up (t = {t:.3} s)"));
         }
-        Ok(cfg.startup.velocity(t) / r)
+        Ok(cfg.startup.profile.velocity(t) / r)
     };
     let h = 1e-3;
     let n = (cfg.startup.t_end / h).ceil() as usize;
     let every = ((dt_out / h).round() as usize).max(1);
-    let mut th = 0.0;
+    let mut th = [0.0];
     let mut out = vec![(0.0, 0.0, p.R_u0)];
     for k in 0..n {
         let t = k as f64 * h;
-        let k1 = f(t, th)?;
-        let k2 = f(t + h / 2.0, th + h / 2.0 * k1)?;
-        let k3 = f(t + h / 2.0, th + h / 2.0 * k2)?;
-        let k4 = f(t + h, th + h * k3)?;
-        th += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        th = crate::numerics::rk4_step(t, &th, h, |t, x| Ok::<_, String>([f(t, x[0])?]))?;
         if (k + 1) % every == 0 || k + 1 == n {
             let tt = (k + 1) as f64 * h;
-            out.push((tt, f(tt, th)?, radius(th)));
+            out.push((tt, f(tt, th[0])?, radius(th[0])));
         }
     }
     Ok(out)
@@ -268,11 +257,7 @@ pub fn design(cfg: &DesignConfig) -> Result<Design, String> {
     let exact = jacobian_exact(p, &op);
     let a_dyn = nalgebra::DMatrix::from_fn(3, 3, |i, j| lin.A[(i, j)]);
     let eig = super::loops::eigenvalues(&a_dyn)?;
-    let slowest = eig
-        .iter()
-        .map(|z| -z.re)
-        .filter(|r| *r > 0.0)
-        .fold(f64::INFINITY, f64::min);
+    let slowest = eig.iter().map(|z| -z.re).filter(|r| *r > 0.0).fold(f64::INFINITY, f64::min);
     let linear = LinearReport {
         op,
         A: [
@@ -280,11 +265,7 @@ pub fn design(cfg: &DesignConfig) -> Result<Design, String> {
             [lin.A[(1, 0)], lin.A[(1, 1)], lin.A[(1, 2)]],
             [lin.A[(2, 0)], lin.A[(2, 1)], lin.A[(2, 2)]],
         ],
-        B: [
-            [lin.B[(0, 0)], lin.B[(0, 1)]],
-            [lin.B[(1, 0)], lin.B[(1, 1)]],
-            [lin.B[(2, 0)], lin.B[(2, 1)]],
-        ],
+        B: [[lin.B[(0, 0)], lin.B[(0, 1)]], [lin.B[(1, 0)], lin.B[(1, 1)]], [lin.B[(2, 0)], lin.B[(2, 1)]]],
         A02_exact: exact.A[(0, 2)],
         eigenvalues: pairs(&eig),
         tau_slowest: 1.0 / slowest,
@@ -383,17 +364,7 @@ pub fn design(cfg: &DesignConfig) -> Result<Design, String> {
         note,
     };
 
-    Ok(Design {
-        config: cfg.clone(),
-        linear,
-        tension,
-        speed,
-        gains,
-        observer,
-        mimo,
-        life,
-        eccentricity,
-    })
+    Ok(Design { config: cfg.clone(), linear, tension, speed, gains, observer, mimo, life, eccentricity })
 }
 
 fn cl_tf(r: &TfReport) -> Result<Tf, String> {

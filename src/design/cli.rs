@@ -32,7 +32,7 @@ pub struct DesignArgs {
     /// Also write the full design (transfer functions, responses, margins, ...) as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Controller parameter file (SSP .ssv); default <out>/TensionController.ssv.
+    /// Controller parameter file (SSP .ssv); default `<out>/TensionController.ssv`.
     #[arg(long)]
     pub ssv: Option<PathBuf>,
     /// Do not write PNG plots.
@@ -79,8 +79,7 @@ pub fn run(args: &DesignArgs) -> Result<(), String> {
         }
     };
 
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let text = report::text(&d, friction.as_ref());
     print!("{text}");
     let rpath = args.out.join("design_report.txt");

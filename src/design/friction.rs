@@ -19,13 +19,13 @@ use std::path::Path;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct FrictionSample {
-    /// applied voltage [V] (negative: drives the unwind roll forward)
+    /// applied voltage \[V\] (negative: drives the unwind roll forward)
     pub u: f64,
-    /// drive torque K_u |u| [N m]
+    /// drive torque K_u |u| \[N m\]
     pub torque: f64,
-    /// steady speed [rad/s]
+    /// steady speed \[rad/s\]
     pub omega: f64,
-    /// simulated time it took to settle [s]
+    /// simulated time it took to settle \[s\]
     pub settle_time: f64,
     /// roll stayed stuck (not used in the fit)
     pub stuck: bool,
@@ -34,13 +34,13 @@ pub struct FrictionSample {
 #[derive(Debug, Clone, Serialize)]
 pub struct FrictionId {
     pub samples: Vec<FrictionSample>,
-    /// bearing (viscous) coefficient, slope [N m s/rad]
+    /// bearing (viscous) coefficient, slope \[N m s/rad\]
     pub b: f64,
-    /// Coulomb torque, intercept [N m]
+    /// Coulomb torque, intercept \[N m\]
     pub C: f64,
-    /// RMS residual of the line fit [N m]
+    /// RMS residual of the line fit \[N m\]
     pub rms_residual: f64,
-    /// "fmu:<path>" or "rust-plant"
+    /// `"fmu:<path>"` or `"rust-plant"`
     pub source: String,
 }
 
@@ -55,24 +55,25 @@ pub fn fit_line(omega: &[f64], torque: &[f64]) -> Result<(f64, f64, f64), String
     let my = torque.iter().sum::<f64>() / nf;
     let sxx: f64 = omega.iter().map(|x| (x - mx) * (x - mx)).sum();
     let sxy: f64 = omega.iter().zip(torque).map(|(x, y)| (x - mx) * (y - my)).sum();
-    if !(sxx > 0.0) {
+    // written with is_nan so that a NaN spread is refused too
+    if sxx.is_nan() || sxx <= 0.0 {
         return Err("friction fit: all steady speeds are equal".into());
     }
     let b = sxy / sxx;
     let c = my - b * mx;
-    let rms = (omega
-        .iter()
-        .zip(torque)
-        .map(|(x, y)| (y - c - b * x).powi(2))
-        .sum::<f64>()
-        / nf)
-        .sqrt();
+    let rms = (omega.iter().zip(torque).map(|(x, y)| (y - c - b * x).powi(2)).sum::<f64>() / nf).sqrt();
     Ok((b, c, rms))
 }
 
 /// Drive a plant (given as "apply voltage, advance by dt, return ω_u") through the voltage
 /// series; each voltage is held until the speed has settled.
-pub fn run_series<F>(spec: &FrictionIdSpec, K_u: f64, omega_eps: f64, mut advance: F, source: String) -> Result<FrictionId, String>
+pub fn run_series<F>(
+    spec: &FrictionIdSpec,
+    K_u: f64,
+    omega_eps: f64,
+    mut advance: F,
+    source: String,
+) -> Result<FrictionId, String>
 where
     F: FnMut(f64, f64) -> Result<f64, String>,
 {
@@ -145,17 +146,15 @@ pub fn identify_fmu(fmu: &Path, params: &PlantParams, spec: &FrictionIdSpec) -> 
     use fmi::fmi2::instance::{CoSimulation, Common};
     use fmi::traits::FmiImport;
 
-    let imp: Fmi2Import = fmi::import::from_path(fmu)
-        .map_err(|e| format!("cannot import {}: {e}", fmu.display()))?;
+    let imp: Fmi2Import = fmi::import::from_path(fmu).map_err(|e| format!("cannot import {}: {e}", fmu.display()))?;
     let md = imp.model_description();
     let vr = |name: &str| -> Result<u32, String> {
         md.model_variable_by_name(name)
             .map(|v| v.value_reference)
             .map_err(|e| format!("{}: no variable `{name}`: {e}", fmu.display()))
     };
-    let mut inst = imp
-        .instantiate_cs("friction_id", false, false)
-        .map_err(|e| format!("instantiate {}: {e}", fmu.display()))?;
+    let mut inst =
+        imp.instantiate_cs("friction_id", false, false).map_err(|e| format!("instantiate {}: {e}", fmu.display()))?;
     let ok = |what: &str, r: Result<_, fmi::fmi2::Fmi2Error>| -> Result<(), String> {
         r.map(|_| ()).map_err(|e| format!("{}: {what} failed: {e}", fmu.display()))
     };

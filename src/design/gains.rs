@@ -11,19 +11,19 @@ use serde::Serialize;
 pub struct PiDesign {
     pub K_p: f64,
     pub K_i: f64,
-    /// design frequency ω₁ [rad/s]
+    /// design frequency ω₁ \[rad/s\]
     pub omega_1: f64,
-    /// ∠G(jω₁) [deg] (unwrapped from 0° at low frequency)
+    /// ∠G(jω₁) \[deg\] (unwrapped from 0° at low frequency)
     pub plant_phase_deg: f64,
     /// |G(jω₁)|
     pub plant_mag: f64,
-    /// required plant phase −180° + φ_m + lag [deg]
+    /// required plant phase −180° + φ_m + lag \[deg\]
     pub target_phase_deg: f64,
     /// every frequency where the plant has the target phase (ascending)
     pub target_frequencies: Vec<f64>,
     /// false when no frequency has the target phase and the fallback ω₁ was used
     pub target_reached: bool,
-    /// the plant phase range seen on 1e-4 … 1e7 rad/s [deg]
+    /// the plant phase range seen on 1e-4 … 1e7 rad/s \[deg\]
     pub phase_min_deg: f64,
     pub phase_max_deg: f64,
     /// human-readable statement of the choice made
@@ -53,9 +53,7 @@ pub fn design_pi(g: &Tf, spec: &LoopSpec, name: &str) -> Result<PiDesign, String
     let target = -180.0 + spec.phase_margin_deg + lag;
     let w = logspace(1e-4, 1e7, 22_001);
     let ph = unwrapped_phase(g, &w);
-    let (pmin, pmax) = ph
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &p| (a.min(p), b.max(p)));
+    let (pmin, pmax) = ph.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &p| (a.min(p), b.max(p)));
     // all crossings of the target phase, refined by bisection on the continuous phase
     let mut freqs = Vec::new();
     for k in 0..w.len() - 1 {
@@ -85,10 +83,7 @@ pub fn design_pi(g: &Tf, spec: &LoopSpec, name: &str) -> Result<PiDesign, String
     }
     let (omega_1, reached, note) = if let Some(&w1) = freqs.first() {
         let note = if freqs.len() > 1 {
-            format!(
-                "{name}: ∠G = {target:.2}° at {} frequencies; the lowest, ω₁ = {w1:.4} rad/s, is used",
-                freqs.len()
-            )
+            format!("{name}: ∠G = {target:.2}° at {} frequencies; the lowest, ω₁ = {w1:.4} rad/s, is used", freqs.len())
         } else {
             format!("{name}: ∠G = {target:.2}° at ω₁ = {w1:.4} rad/s")
         };
@@ -144,12 +139,12 @@ pub fn design_pi(g: &Tf, spec: &LoopSpec, name: &str) -> Result<PiDesign, String
 /// Observer gains of the PI observer (Fig. 4) and their poles.
 #[derive(Debug, Clone, Serialize)]
 pub struct ObserverDesign {
-    /// J_u(R_u0) used [kg m²]
+    /// J_u(R_u0) used \[kg m²\]
     pub J_u: f64,
-    /// open-loop time constant used [s] and where it came from
+    /// open-loop time constant used \[s\] and where it came from
     pub tau_ol: f64,
     pub tau_ol_source: String,
-    /// observer time constant τ_o = τ_ol/N [s]
+    /// observer time constant τ_o = τ_ol/N \[s\]
     pub tau_o: f64,
     pub K_po: f64,
     pub K_io: f64,
@@ -164,7 +159,7 @@ pub fn design_observer(p: &PlantParams, spec: &ObserverSpec) -> Result<ObserverD
     let (tau_ol, src) = match spec.tau_ol {
         Some(t) => (t, "given".to_string()),
         None => {
-            if !(p.b_u > 0.0) {
+            if p.b_u.is_nan() || p.b_u <= 0.0 {
                 return Err("observer: τ_ol = J_u/b_u needs b_u > 0; give observer.tau_ol".into());
             }
             (J / p.b_u, "J_u(R_u0)/b_u (mechanical time constant of the unwind roll)".to_string())

@@ -18,14 +18,14 @@ use std::f64::consts::PI;
 /// An operating point: speed, radii, inertias, tension.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct OpPoint {
-    /// rewind surface speed V̄_r [m/s]
+    /// rewind surface speed V̄_r \[m/s\]
     pub V_r: f64,
     pub R_u: f64,
     pub R_r: f64,
-    /// J_u(R_u), J_r(R_r) [kg m²]
+    /// J_u(R_u), J_r(R_r) \[kg m²\]
     pub J_u: f64,
     pub J_r: f64,
-    /// operating tension [N]
+    /// operating tension \[N\]
     pub tension: f64,
 }
 
@@ -84,7 +84,7 @@ pub fn jacobian_exact(p: &PlantParams, op: &OpPoint) -> LinearModel {
 /// The steady state of the nonlinear plant at the operating point: the state (roll angles
 /// that give the radii, speeds with `dt/dt = 0`) and the voltages that balance both rolls.
 pub fn equilibrium(p: &PlantParams, op: &OpPoint) -> Result<(PlantState, f64, f64), String> {
-    if !(p.h > 0.0) {
+    if p.h.is_nan() || p.h <= 0.0 {
         return Err("equilibrium needs web thickness h > 0 to place the radii".into());
     }
     let omega_r = op.V_r / op.R_r;
@@ -95,14 +95,7 @@ pub fn equilibrium(p: &PlantParams, op: &OpPoint) -> Result<(PlantState, f64, f6
     let sgn = |w: f64| if w >= 0.0 { 1.0 } else { -1.0 };
     let u_u = (op.R_u * op.tension - p.b_u * omega_u - p.C_u * sgn(omega_u) - ecc) / p.K_u;
     let u_r = (op.R_r * op.tension + p.b_r * omega_r + p.C_r * sgn(omega_r)) / p.K_r;
-    let s = PlantState {
-        tension: op.tension,
-        omega_u,
-        omega_r,
-        theta_u,
-        theta_r,
-        tension_lc: op.tension,
-    };
+    let s = PlantState { tension: op.tension, omega_u, omega_r, theta_u, theta_r, tension_lc: op.tension };
     Ok((s, u_u, u_r))
 }
 
@@ -112,10 +105,7 @@ pub type NumericalJacobian = (Matrix3<f64>, Matrix3x2<f64>, [f64; 3]);
 /// Central-difference Jacobian of the plant's own right-hand side
 /// ([`Plant::derivatives`]) with respect to (t, ω_u, ω_r) and (u_u, u_r), at the
 /// equilibrium of `op`. Returns (A, B, the residual derivative at the equilibrium).
-pub fn numerical_jacobian(
-    p: &PlantParams,
-    op: &OpPoint,
-) -> Result<NumericalJacobian, String> {
+pub fn numerical_jacobian(p: &PlantParams, op: &OpPoint) -> Result<NumericalJacobian, String> {
     let plant = Plant::new(p.clone())?;
     let (s0, u_u, u_r) = equilibrium(p, op)?;
     if s0.omega_u.abs() <= 100.0 * p.omega_eps || s0.omega_r.abs() <= 100.0 * p.omega_eps {

@@ -41,11 +41,7 @@ pub fn tension_plant_formula(p: &PlantParams, m: &LinearModel) -> Result<Tf, Str
     let o = &m.op;
     Tf::from_descending(
         &[p.K * p.K_u * p.L * o.R_u],
-        &[
-            o.J_u * p.L,
-            o.J_u * o.V_r + p.L * p.b_u,
-            p.K * p.L * o.R_u * o.R_u + o.V_r * p.b_u,
-        ],
+        &[o.J_u * p.L, o.J_u * o.V_r + p.L * p.b_u, p.K * p.L * o.R_u * o.R_u + o.V_r * p.b_u],
     )
 }
 
@@ -54,11 +50,7 @@ pub fn speed_plant_formula(p: &PlantParams, m: &LinearModel) -> Result<Tf, Strin
     let o = &m.op;
     Tf::from_descending(
         &[p.K_r * p.L, p.K_r * o.V_r],
-        &[
-            o.J_r * p.L,
-            o.J_r * o.V_r + p.L * p.b_r,
-            p.K * p.L * o.R_r * o.R_r + o.V_r * p.b_r,
-        ],
+        &[o.J_r * p.L, o.J_r * o.V_r + p.L * p.b_r, p.K * p.L * o.R_r * o.R_r + o.V_r * p.b_r],
     )
 }
 
@@ -89,11 +81,7 @@ impl ClosedLoop {
             }
         }
         // u = F x + G r,  u_u = K_pt (t_ref − t) + K_it z_t,  u_r = K_ps (w_ref − ω_r) + K_is z_s
-        let f = DMatrix::from_row_slice(
-            2,
-            5,
-            &[-g.K_pt, 0.0, 0.0, g.K_it, 0.0, 0.0, 0.0, -g.K_ps, 0.0, g.K_is],
-        );
+        let f = DMatrix::from_row_slice(2, 5, &[-g.K_pt, 0.0, 0.0, g.K_it, 0.0, 0.0, 0.0, -g.K_ps, 0.0, g.K_is]);
         let gr = DMatrix::from_row_slice(2, 2, &[g.K_pt, 0.0, 0.0, g.K_ps]);
         let bp = DMatrix::from_fn(3, 2, |i, j| m.B[(i, j)]);
         let bf = &bp * f;
@@ -131,9 +119,7 @@ impl ClosedLoop {
 
 /// Eigenvalues of a square matrix, sorted by imaginary part (descending) then real part.
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, String> {
-    let s = nalgebra::linalg::Schur::try_new(a.clone(), 1e-15, 10_000)
-        .ok_or_else(|| "eigenvalues: Schur decomposition did not converge".to_string())?;
-    let mut v: Vec<Complex<f64>> = s.complex_eigenvalues().iter().copied().collect();
+    let mut v = crate::numerics::eigenvalues(a).map_err(|e| format!("eigenvalues: {e}"))?;
     sort_roots(&mut v);
     Ok(v)
 }

@@ -70,11 +70,7 @@ pub fn margins(l: &Tf) -> Result<Margins, String> {
             let z = l.eval_jw(w);
             if z.re.is_finite() && z.im.is_finite() && z.re <= 0.0 {
                 let gm = 1.0 / z.norm();
-                phase_crossings.push(PhaseCrossing {
-                    omega: w,
-                    gain_margin: gm,
-                    gain_margin_db: 20.0 * gm.log10(),
-                });
+                phase_crossings.push(PhaseCrossing { omega: w, gain_margin: gm, gain_margin_db: 20.0 * gm.log10() });
             }
         }
     }
@@ -141,17 +137,7 @@ pub fn margins(l: &Tf) -> Result<Margins, String> {
             w_sm = *w;
         }
     }
-    Ok(Margins {
-        gm,
-        pm_deg: pm,
-        sm,
-        w_pc,
-        w_gc,
-        w_sm,
-        gain_crossings,
-        phase_crossings,
-        stability_points,
-    })
+    Ok(Margins { gm, pm_deg: pm, sm, w_pc, w_gc, w_sm, gain_crossings, phase_crossings, stability_points })
 }
 
 #[cfg(test)]

@@ -4,6 +4,7 @@
 //! what differs. Unknown keys are rejected with their full path, so a typo cannot pass
 //! silently as "default".
 
+use crate::control::SpeedProfile;
 use crate::plant::PlantParams;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -13,13 +14,13 @@ use std::path::Path;
 /// (`R_u0`, `R_r0`), tension to the set point.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OperatingPoint {
-    /// Rewind surface speed V̄_r [m/s] (paper: 3.5).
+    /// Rewind surface speed V̄_r \[m/s\] (paper: 3.5).
     pub V_r: f64,
-    /// Unwind radius [m]; `null` = `plant.R_u0`.
+    /// Unwind radius \[m\]; `null` = `plant.R_u0`.
     pub R_u: Option<f64>,
-    /// Rewind radius [m]; `null` = `plant.R_r0`.
+    /// Rewind radius \[m\]; `null` = `plant.R_r0`.
     pub R_r: Option<f64>,
-    /// Operating tension t̄ [N]; `null` = `tension_ref`.
+    /// Operating tension t̄ \[N\]; `null` = `tension_ref`.
     pub tension: Option<f64>,
 }
 
@@ -32,11 +33,11 @@ impl Default for OperatingPoint {
 /// PI design specification for one loop (MODEL.md §3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LoopSpec {
-    /// Required phase margin φ_m [deg].
+    /// Required phase margin φ_m \[deg\].
     pub phase_margin_deg: f64,
-    /// Phase the PI controller contributes at ω₁ [deg, positive = lag] (paper: 5°).
+    /// Phase the PI controller contributes at ω₁ \[deg, positive = lag\] (paper: 5°).
     pub pi_lag_deg: f64,
-    /// Frequency ω₁ [rad/s] used when no frequency has the required plant phase;
+    /// Frequency ω₁ \[rad/s\] used when no frequency has the required plant phase;
     /// `null` makes that case an error.
     pub fallback_omega: Option<f64>,
 }
@@ -50,7 +51,7 @@ pub struct ObserverSpec {
     pub N: f64,
     /// Observer damping ζ (1 = critically damped).
     pub zeta: f64,
-    /// Open-loop time constant τ_ol [s]; `null` = J_u(R_u0) / b_u (the mechanical time constant).
+    /// Open-loop time constant τ_ol \[s\]; `null` = J_u(R_u0) / b_u (the mechanical time constant).
     pub tau_ol: Option<f64>,
 }
 
@@ -60,50 +61,37 @@ impl Default for ObserverSpec {
     }
 }
 
-/// Start-up speed profile (MODEL.md §4): 0 until `t_hold`, ramp at `accel` to `v_final`,
-/// held until `t_end`.
+/// Start-up of the roll-life and eccentricity views: the controller's speed profile
+/// ([`SpeedProfile`], the same one the FMU runs) until `t_end`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Startup {
-    pub t_hold: f64,
-    pub accel: f64,
-    pub v_final: f64,
+    /// `t_hold`, `accel`, `v_final` (docs/model.md §4).
+    #[serde(flatten)]
+    pub profile: SpeedProfile,
+    /// End of the start-up \[s\].
     pub t_end: f64,
 }
 
 impl Default for Startup {
     fn default() -> Self {
-        Startup { t_hold: 2.0, accel: 0.7, v_final: 3.5, t_end: 10.0 }
-    }
-}
-
-impl Startup {
-    pub fn velocity(&self, t: f64) -> f64 {
-        if t <= self.t_hold {
-            0.0
-        } else {
-            (self.accel * (t - self.t_hold)).min(self.v_final)
-        }
+        Startup { profile: SpeedProfile::default(), t_end: 10.0 }
     }
 }
 
 /// Friction identification (31), Fig. 10.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FrictionIdSpec {
-    /// Drive voltages magnitudes [V]; applied so that the unwind roll turns forward.
+    /// Drive voltages magnitudes \[V\]; applied so that the unwind roll turns forward.
     pub voltages: Vec<f64>,
-    /// Simulated time per voltage [s] (several J/b so the speed settles).
+    /// Simulated time per voltage \[s\] (several J/b so the speed settles).
     pub settle_time: f64,
-    /// Communication step [s].
+    /// Communication step \[s\].
     pub step: f64,
 }
 
 impl Default for FrictionIdSpec {
     fn default() -> Self {
-        FrictionIdSpec {
-            voltages: vec![0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0],
-            settle_time: 15.0,
-            step: 1e-3,
-        }
+        FrictionIdSpec { voltages: vec![0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0], settle_time: 15.0, step: 1e-3 }
     }
 }
 
@@ -125,7 +113,7 @@ impl Default for Grid {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DesignConfig {
     pub plant: PlantParams,
-    /// Tension set point [N] (paper: 0.5 kgf).
+    /// Tension set point \[N\] (paper: 0.5 kgf).
     pub tension_ref: f64,
     pub operating: OperatingPoint,
     pub tension_loop: LoopSpec,
@@ -144,17 +132,9 @@ impl Default for DesignConfig {
             plant: PlantParams::default(),
             tension_ref: 0.5 * crate::G0,
             operating: OperatingPoint::default(),
-            tension_loop: LoopSpec {
-                phase_margin_deg: 50.0,
-                pi_lag_deg: 5.0,
-                fallback_omega: None,
-            },
+            tension_loop: LoopSpec { phase_margin_deg: 50.0, pi_lag_deg: 5.0, fallback_omega: None },
             // The speed loop's plant phase only approaches −90°: the paper's 80 rad/s is the choice.
-            speed_loop: LoopSpec {
-                phase_margin_deg: 85.0,
-                pi_lag_deg: 5.0,
-                fallback_omega: Some(80.0),
-            },
+            speed_loop: LoopSpec { phase_margin_deg: 85.0, pi_lag_deg: 5.0, fallback_omega: Some(80.0) },
             observer: ObserverSpec::default(),
             startup: Startup::default(),
             life_points: 12,
@@ -195,27 +175,20 @@ impl DesignConfig {
         let over: Value = if json {
             serde_json::from_str(text).map_err(|e| format!("parameter file (JSON): {e}"))?
         } else {
-            let t: toml::Value =
-                toml::from_str(text).map_err(|e| format!("parameter file (TOML): {e}"))?;
+            let t: toml::Value = toml::from_str(text).map_err(|e| format!("parameter file (TOML): {e}"))?;
             serde_json::to_value(t).map_err(|e| format!("parameter file: {e}"))?
         };
-        let mut base = serde_json::to_value(DesignConfig::default())
-            .map_err(|e| format!("defaults: {e}"))?;
+        let mut base = serde_json::to_value(DesignConfig::default()).map_err(|e| format!("defaults: {e}"))?;
         merge(&mut base, &over, "")?;
-        let cfg: DesignConfig =
-            serde_json::from_value(base).map_err(|e| format!("parameter file: {e}"))?;
+        let cfg: DesignConfig = serde_json::from_value(base).map_err(|e| format!("parameter file: {e}"))?;
         cfg.validate()?;
         Ok(cfg)
     }
 
     /// Read a `.toml` or `.json` parameter file.
     pub fn from_file(path: &Path) -> Result<DesignConfig, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let json = path
-            .extension()
-            .map(|e| e.eq_ignore_ascii_case("json"))
-            .unwrap_or(false);
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let json = path.extension().map(|e| e.eq_ignore_ascii_case("json")).unwrap_or(false);
         DesignConfig::from_str_over_defaults(&text, json)
     }
 
@@ -261,8 +234,8 @@ impl DesignConfig {
         if let Some(t) = self.observer.tau_ol {
             pos("observer.tau_ol", t)?;
         }
-        pos("startup.accel", self.startup.accel)?;
-        pos("startup.v_final", self.startup.v_final)?;
+        pos("startup.accel", self.startup.profile.accel)?;
+        pos("startup.v_final", self.startup.profile.v_final)?;
         pos("startup.t_end", self.startup.t_end)?;
         if self.life_points < 2 {
             return Err("`life_points` must be ≥ 2".into());
@@ -273,7 +246,7 @@ impl DesignConfig {
         pos("friction_id.settle_time", self.friction_id.settle_time)?;
         pos("friction_id.step", self.friction_id.step)?;
         pos("grid.w_min", self.grid.w_min)?;
-        if !(self.grid.w_max > self.grid.w_min) || self.grid.points < 2 {
+        if self.grid.w_max.is_nan() || self.grid.w_max <= self.grid.w_min || self.grid.points < 2 {
             return Err("`grid` needs w_max > w_min and points ≥ 2".into());
         }
         Ok(())
@@ -296,8 +269,7 @@ mod tests {
 
     #[test]
     fn partial_file_overrides_defaults_and_rejects_typos() {
-        let c = DesignConfig::from_str_over_defaults("[plant]\nb_u = 1e-3\n[observer]\nN = 5\n", false)
-            .unwrap();
+        let c = DesignConfig::from_str_over_defaults("[plant]\nb_u = 1e-3\n[observer]\nN = 5\n", false).unwrap();
         assert_eq!(c.plant.b_u, 1e-3);
         assert_eq!(c.plant.K, PlantParams::default().K);
         assert_eq!(c.observer.N, 5.0);

@@ -48,7 +48,8 @@ fn e<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> String + '_ {
     move |err| format!("plot {what}: {err:?}")
 }
 
-const COLORS: [RGBColor; 4] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+const COLORS: [RGBColor; 4] =
+    [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
 
 /// One curve of a Bode plot.
 pub struct Curve<'a> {
@@ -65,10 +66,7 @@ pub fn bode_png(path: &Path, title: &str, curves: &[Curve], markers: &[(f64, Str
     let root = root.titled(title, ("sans-serif", 24)).map_err(e(title))?;
     let (upper, lower) = root.split_vertically(390);
     let w0 = curves.iter().map(|c| c.resp.omega[0]).fold(f64::INFINITY, f64::min);
-    let w1 = curves
-        .iter()
-        .map(|c| *c.resp.omega.last().unwrap_or(&1.0))
-        .fold(0.0, f64::max);
+    let w1 = curves.iter().map(|c| *c.resp.omega.last().unwrap_or(&1.0)).fold(0.0, f64::max);
     let finite = |v: &[f64]| v.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>();
     let mags: Vec<f64> = curves.iter().flat_map(|c| finite(&c.resp.mag_db)).collect();
     let phs: Vec<f64> = curves.iter().flat_map(|c| finite(&c.resp.phase_deg)).collect();
@@ -81,13 +79,8 @@ pub fn bode_png(path: &Path, title: &str, curves: &[Curve], markers: &[(f64, Str
         .y_label_area_size(60)
         .build_cartesian_2d((w0..w1).log_scale(), mlo..mhi)
         .map_err(e(title))?;
-    ch.configure_mesh()
-        .y_desc("magnitude [dB]")
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(e(title))?;
-    ch.draw_series(LineSeries::new(vec![(w0, 0.0), (w1, 0.0)], BLACK.mix(0.4)))
-        .map_err(e(title))?;
+    ch.configure_mesh().y_desc("magnitude [dB]").label_style(("sans-serif", 14)).draw().map_err(e(title))?;
+    ch.draw_series(LineSeries::new(vec![(w0, 0.0), (w1, 0.0)], BLACK.mix(0.4))).map_err(e(title))?;
     for (k, c) in curves.iter().enumerate() {
         let col = COLORS[k % COLORS.len()];
         ch.draw_series(LineSeries::new(
@@ -99,8 +92,7 @@ pub fn bode_png(path: &Path, title: &str, curves: &[Curve], markers: &[(f64, Str
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
     }
     for (w, _) in markers {
-        ch.draw_series(LineSeries::new(vec![(*w, mlo), (*w, mhi)], BLACK.mix(0.5)))
-            .map_err(e(title))?;
+        ch.draw_series(LineSeries::new(vec![(*w, mlo), (*w, mhi)], BLACK.mix(0.5))).map_err(e(title))?;
     }
     ch.configure_series_labels()
         .background_style(WHITE.mix(0.85))
@@ -130,12 +122,10 @@ pub fn bode_png(path: &Path, title: &str, curves: &[Curve], markers: &[(f64, Str
         .map_err(e(title))?;
     }
     if plo <= -180.0 && phi >= -180.0 {
-        ch.draw_series(LineSeries::new(vec![(w0, -180.0), (w1, -180.0)], BLACK.mix(0.4)))
-            .map_err(e(title))?;
+        ch.draw_series(LineSeries::new(vec![(w0, -180.0), (w1, -180.0)], BLACK.mix(0.4))).map_err(e(title))?;
     }
     for (k, (w, label)) in markers.iter().enumerate() {
-        ch.draw_series(LineSeries::new(vec![(*w, plo), (*w, phi)], BLACK.mix(0.5)))
-            .map_err(e(title))?;
+        ch.draw_series(LineSeries::new(vec![(*w, plo), (*w, phi)], BLACK.mix(0.5))).map_err(e(title))?;
         ch.draw_series(std::iter::once(Text::new(
             label.clone(),
             (*w * 1.05, phi - (0.08 + 0.07 * k as f64) * (phi - plo)),
@@ -172,8 +162,10 @@ pub fn xy_png(
     root.fill(&WHITE).map_err(e(title))?;
     let xs: Vec<f64> = series.iter().flat_map(|s| s.1.iter().map(|p| p.0)).filter(|x| x.is_finite()).collect();
     let ys: Vec<f64> = series.iter().flat_map(|s| s.1.iter().map(|p| p.1)).filter(|x| x.is_finite()).collect();
-    let (x0, x1) = (xs.iter().copied().fold(f64::INFINITY, f64::min), xs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
-    let (y0, y1) = (ys.iter().copied().fold(f64::INFINITY, f64::min), ys.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let (x0, x1) =
+        (xs.iter().copied().fold(f64::INFINITY, f64::min), xs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let (y0, y1) =
+        (ys.iter().copied().fold(f64::INFINITY, f64::min), ys.iter().copied().fold(f64::NEG_INFINITY, f64::max));
     if !(x0.is_finite() && x1.is_finite() && y0.is_finite() && y1.is_finite()) {
         return Err(format!("plot {title}: no finite data"));
     }
@@ -186,12 +178,7 @@ pub fn xy_png(
         .y_label_area_size(80)
         .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
         .map_err(e(title))?;
-    ch.configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(e(title))?;
+    ch.configure_mesh().x_desc(x_desc).y_desc(y_desc).label_style(("sans-serif", 14)).draw().map_err(e(title))?;
     for (k, (label, pts)) in series.iter().enumerate() {
         let col = COLORS[k % COLORS.len()];
         if points_only.get(k).copied().unwrap_or(false) {
@@ -242,12 +229,8 @@ pub fn write_all(dir: &Path, d: &Design, friction: Option<&FrictionId>) -> Resul
 
     for (name, l, file) in [("tension", &d.tension, "loop_tension.png"), ("speed", &d.speed, "loop_speed.png")] {
         let p = dir.join(file);
-        let mk: Vec<(f64, String)> = l
-            .margins
-            .gain_crossings
-            .iter()
-            .map(|c| (c.omega, format!("{:.1}", c.omega)))
-            .collect();
+        let mk: Vec<(f64, String)> =
+            l.margins.gain_crossings.iter().map(|c| (c.omega, format!("{:.1}", c.omega))).collect();
         bode_png(
             &p,
             &format!(
@@ -307,10 +290,7 @@ pub fn write_all(dir: &Path, d: &Design, friction: Option<&FrictionId>) -> Resul
             &format!("Fig. 10: torque vs steady speed, fit b = {:.4e} N m s/rad, C = {:.4e} N m", f.b, f.C),
             "steady speed ω_u [rad/s]",
             "drive torque K_u |u_u| [N m]",
-            &[
-                ("steady states".into(), pts),
-                ("fit C + b ω".into(), vec![(0.0, f.C), (wmax, f.C + f.b * wmax)]),
-            ],
+            &[("steady states".into(), pts), ("fit C + b ω".into(), vec![(0.0, f.C), (wmax, f.C + f.b * wmax)])],
             &[true, false],
         )?;
         out.push(p);

@@ -88,30 +88,16 @@ impl Poly {
     }
 
     pub fn eval_c(&self, z: Complex<f64>) -> Complex<f64> {
-        self.c
-            .iter()
-            .rev()
-            .fold(Complex::new(0.0, 0.0), |acc, &a| acc * z + a)
+        self.c.iter().rev().fold(Complex::new(0.0, 0.0), |acc, &a| acc * z + a)
     }
 
     pub fn derivative(&self) -> Poly {
-        Poly::new(
-            self.c
-                .iter()
-                .enumerate()
-                .skip(1)
-                .map(|(k, a)| k as f64 * a)
-                .collect(),
-        )
+        Poly::new(self.c.iter().enumerate().skip(1).map(|(k, a)| k as f64 * a).collect())
     }
 
     pub fn add(&self, o: &Poly) -> Poly {
         let n = self.c.len().max(o.c.len());
-        Poly::new(
-            (0..n)
-                .map(|k| self.c.get(k).unwrap_or(&0.0) + o.c.get(k).unwrap_or(&0.0))
-                .collect(),
-        )
+        Poly::new((0..n).map(|k| self.c.get(k).unwrap_or(&0.0) + o.c.get(k).unwrap_or(&0.0)).collect())
     }
 
     pub fn sub(&self, o: &Poly) -> Poly {
@@ -182,11 +168,7 @@ impl Poly {
         // scale x = s·y so that the end coefficients balance: s = (|c0|/|cn|)^(1/n)
         let s = (c[0].abs() / c[n].abs()).powf(1.0 / n as f64);
         let s = if s.is_finite() && s > 0.0 { s } else { 1.0 };
-        let scaled: Vec<f64> = c
-            .iter()
-            .enumerate()
-            .map(|(k, a)| a * s.powi(k as i32))
-            .collect();
+        let scaled: Vec<f64> = c.iter().enumerate().map(|(k, a)| a * s.powi(k as i32)).collect();
         let lead = scaled[n];
         let mut m = DMatrix::<f64>::zeros(n, n);
         for k in 0..n {
@@ -196,9 +178,9 @@ impl Poly {
             m[(k, k - 1)] = 1.0;
         }
         let p = Poly::new(c.to_vec());
-        let ev: Vec<Complex<f64>> = match nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100_000) {
-            Some(schur) => schur.complex_eigenvalues().iter().copied().collect(),
-            None => {
+        let ev: Vec<Complex<f64>> = match crate::numerics::eigenvalues(&m) {
+            Ok(ev) => ev,
+            Err(_) => {
                 let q = Poly::new(scaled.clone());
                 aberth(&q).ok_or_else(|| {
                     format!("root finding did not converge for the polynomial (ascending) {:?}", self.c)

@@ -168,11 +168,7 @@ pub fn text(d: &Design, friction: Option<&FrictionId>) -> String {
         );
     }
     let _ = writeln!(out, "\n== Eccentricity (Section IV.D) ==\n{}", d.eccentricity.note);
-    let _ = writeln!(
-        out,
-        "unwind radius at the end of the start-up: {:.4} mm",
-        d.eccentricity.R_u_end * 1e3
-    );
+    let _ = writeln!(out, "unwind radius at the end of the start-up: {:.4} mm", d.eccentricity.R_u_end * 1e3);
     if let Some(f) = friction {
         let _ = writeln!(out, "\n== Friction identification (31), Fig. 10 ({}, no web, torque mode) ==", f.source);
         for s in &f.samples {

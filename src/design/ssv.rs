@@ -2,15 +2,15 @@
 //! SystemStructureParameterValues), to be applied as start values of TensionController.fmu
 //! by the harness or an SSP's ParameterBinding.
 //!
-//! The parameter names are exactly [`ControllerParams`]'s field names, which are the
-//! controller FMU's parameter names (INTERFACE.md). The set is the proposed controller
+//! The parameter names and types are the rows of [`ControllerParams`]'s table, which are the
+//! controller FMU's parameters (docs/interface.md). The set is the proposed controller
 //! (Case 4): `feedback = 1`, `inertia_compensation = true`, `b_hat = b_u`, `C_hat = C_u`,
 //! the designed gains, and the controller's knowledge of the line (radii, web, drives,
 //! start-up profile) taken from the design's plant parameters.
 
 use super::analysis::Design;
 use crate::control::ControllerParams;
-use serde_json::Value;
+use crate::params::{ParamSet, Scalar};
 
 /// The controller parameters the design produces (Case 4 observer settings).
 pub fn controller_params(d: &Design) -> ControllerParams {
@@ -39,9 +39,9 @@ pub fn controller_params(d: &Design) -> ControllerParams {
         w: p.w,
         K_u: p.K_u,
         K_r: p.K_r,
-        t_hold: s.t_hold,
-        accel: s.accel,
-        v_final: s.v_final,
+        t_hold: s.profile.t_hold,
+        accel: s.profile.accel,
+        v_final: s.profile.v_final,
         ..base
     }
 }
@@ -53,8 +53,6 @@ fn esc(s: &str) -> String {
 /// The `.ssv` document for a set of controller parameters.
 pub fn ssv_document(name: &str, c: &ControllerParams) -> Result<String, String> {
     c.validate().map_err(|e| format!("designed controller parameters are invalid: {e}"))?;
-    let v = serde_json::to_value(c).map_err(|e| e.to_string())?;
-    let obj = v.as_object().ok_or("ControllerParams did not serialise to a map")?;
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     s.push_str(&format!(
@@ -63,20 +61,13 @@ pub fn ssv_document(name: &str, c: &ControllerParams) -> Result<String, String> 
         esc(name)
     ));
     s.push_str("  <ssv:Parameters>\n");
-    for (k, val) in obj {
-        let body = if k == "feedback" {
-            format!("<ssv:Integer value=\"{}\"/>", i32::from(c.feedback))
-        } else {
-            match val {
-                Value::Bool(b) => format!("<ssv:Boolean value=\"{b}\"/>"),
-                Value::Number(n) => {
-                    let x = n.as_f64().ok_or_else(|| format!("{k} is not a number"))?;
-                    format!("<ssv:Real value=\"{x:e}\"/>")
-                }
-                other => return Err(format!("parameter {k} has no SSV type ({other})")),
-            }
+    for (def, value) in ControllerParams::table().iter().zip(c.to_scalars()) {
+        let body = match value {
+            Scalar::Boolean(b) => format!("<ssv:Boolean value=\"{b}\"/>"),
+            Scalar::Integer(i) => format!("<ssv:Integer value=\"{i}\"/>"),
+            Scalar::Real(x) => format!("<ssv:Real value=\"{x:e}\"/>"),
         };
-        s.push_str(&format!("    <ssv:Parameter name=\"{}\">{body}</ssv:Parameter>\n", esc(k)));
+        s.push_str(&format!("    <ssv:Parameter name=\"{}\">{body}</ssv:Parameter>\n", esc(def.name)));
     }
     s.push_str("  </ssv:Parameters>\n</ssv:ParameterSet>\n");
     Ok(s)
@@ -91,12 +82,9 @@ pub fn read_ssv_values(text: &str) -> Result<Vec<(String, f64)>, String> {
         if !l.starts_with("<ssv:Parameter name=") {
             continue;
         }
-        let name = l
-            .split('"')
-            .nth(1)
-            .ok_or_else(|| format!("bad parameter line: {l}"))?
-            .to_string();
-        let value = l.split("value=\"").nth(1).and_then(|r| r.split('"').next()).ok_or_else(|| format!("no value: {l}"))?;
+        let name = l.split('"').nth(1).ok_or_else(|| format!("bad parameter line: {l}"))?.to_string();
+        let value =
+            l.split("value=\"").nth(1).and_then(|r| r.split('"').next()).ok_or_else(|| format!("no value: {l}"))?;
         let x = match value {
             "true" => 1.0,
             "false" => 0.0,

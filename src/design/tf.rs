@@ -41,10 +41,7 @@ impl Tf {
 
     /// PI controller `K_p + K_i / s = (K_p s + K_i) / s`.
     pub fn pi(kp: f64, ki: f64) -> Tf {
-        Tf {
-            num: Poly::new(vec![ki, kp]),
-            den: Poly::x(),
-        }
+        Tf { num: Poly::new(vec![ki, kp]), den: Poly::x() }
     }
 
     pub fn eval(&self, s: Complex<f64>) -> Complex<f64> {
@@ -56,18 +53,12 @@ impl Tf {
     }
 
     pub fn mul(&self, o: &Tf) -> Tf {
-        Tf {
-            num: self.num.mul(&o.num),
-            den: self.den.mul(&o.den),
-        }
+        Tf { num: self.num.mul(&o.num), den: self.den.mul(&o.den) }
     }
 
     /// Unity negative feedback of a loop gain: `L / (1 + L)`.
     pub fn feedback_unity(&self) -> Tf {
-        Tf {
-            num: self.num.clone(),
-            den: self.den.add(&self.num),
-        }
+        Tf { num: self.num.clone(), den: self.den.add(&self.num) }
     }
 
     pub fn poles(&self) -> Result<Vec<Complex<f64>>, String> {
@@ -94,12 +85,7 @@ impl Tf {
 
     /// Transfer function `c (sI − A)⁻¹ b + d` of a SISO channel of a state-space model,
     /// by the Faddeev–LeVerrier recursion (characteristic polynomial and adjugate together).
-    pub fn from_state_space(
-        a: &DMatrix<f64>,
-        b: &DVector<f64>,
-        c: &DVector<f64>,
-        d: f64,
-    ) -> Result<Tf, String> {
+    pub fn from_state_space(a: &DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>, d: f64) -> Result<Tf, String> {
         let n = a.nrows();
         if a.ncols() != n || b.len() != n || c.len() != n {
             return Err("state-space dimensions do not agree".into());
@@ -169,29 +155,19 @@ pub fn logspace(w_min: f64, w_max: f64, n: usize) -> Vec<f64> {
         return vec![w_min];
     }
     let (a, b) = (w_min.log10(), w_max.log10());
-    (0..n)
-        .map(|k| 10f64.powf(a + (b - a) * k as f64 / (n - 1) as f64))
-        .collect()
+    (0..n).map(|k| 10f64.powf(a + (b - a) * k as f64 / (n - 1) as f64)).collect()
 }
 
 /// Complex frequency response of a state-space channel by direct solve of `(jωI − A) x = b`
 /// (an independent check of [`Tf::from_state_space`]).
-pub fn ss_response(
-    a: &DMatrix<f64>,
-    b: &DVector<f64>,
-    c: &DVector<f64>,
-    w: f64,
-) -> Result<Complex<f64>, String> {
+pub fn ss_response(a: &DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>, w: f64) -> Result<Complex<f64>, String> {
     let n = a.nrows();
     let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
         let diag = if i == j { Complex::new(0.0, w) } else { Complex::new(0.0, 0.0) };
         diag - Complex::new(a[(i, j)], 0.0)
     });
     let bc = DVector::<Complex<f64>>::from_fn(n, |i, _| Complex::new(b[i], 0.0));
-    let x = m
-        .lu()
-        .solve(&bc)
-        .ok_or_else(|| format!("jωI − A is singular at ω = {w} rad/s"))?;
+    let x = m.lu().solve(&bc).ok_or_else(|| format!("jωI − A is singular at ω = {w} rad/s"))?;
     Ok((0..n).map(|i| x[i] * c[i]).sum())
 }
 

@@ -111,7 +111,11 @@ unsafe fn instance<'a, M: Model>(c: sys::fmi2Component) -> Option<&'a mut Instan
 ///
 /// # Safety
 /// As for [`instance`].
-unsafe fn with<M: Model>(c: sys::fmi2Component, func: &str, f: impl FnOnce(&mut Instance<M>) -> Status) -> sys::fmi2Status {
+unsafe fn with<M: Model>(
+    c: sys::fmi2Component,
+    func: &str,
+    f: impl FnOnce(&mut Instance<M>) -> Status,
+) -> sys::fmi2Status {
     // SAFETY: per this function's contract.
     let Some(inst) = (unsafe { instance::<M>(c) }) else {
         return status(Status::Error);
@@ -205,8 +209,7 @@ pub unsafe fn instantiate<M: Model>(
         let cb = unsafe { &*functions };
         // SAFETY: the host passes NULL or a NUL-terminated string.
         let name = unsafe { cstr(instance_name) };
-        let logger =
-            Logger::new(cb.logger, cb.componentEnvironment, name.as_deref().unwrap_or("?"), logging_on != 0);
+        let logger = Logger::new(cb.logger, cb.componentEnvironment, name.as_deref().unwrap_or("?"), logging_on != 0);
         let Some(name) = name.filter(|n| !n.is_empty()) else {
             logger.log(Status::Error, Category::Error, "fmi2Instantiate: instanceName must be a non-empty string");
             return std::ptr::null_mut();
@@ -377,7 +380,12 @@ pub unsafe fn get_real<M: Model>(c: sys::fmi2Component, vr: *const u32, n: usize
 ///
 /// # Safety
 /// FMI 2.0 pointer rules.
-pub unsafe fn get_integer<M: Model>(c: sys::fmi2Component, vr: *const u32, n: usize, value: *mut i32) -> sys::fmi2Status {
+pub unsafe fn get_integer<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *mut i32,
+) -> sys::fmi2Status {
     let read = |v: &Value| match v {
         Value::Integer(x) => *x,
         _ => 0,
@@ -461,7 +469,12 @@ unsafe fn set_values<M: Model, T>(
 ///
 /// # Safety
 /// FMI 2.0 pointer rules.
-pub unsafe fn set_real<M: Model>(c: sys::fmi2Component, vr: *const u32, n: usize, value: *const f64) -> sys::fmi2Status {
+pub unsafe fn set_real<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const f64,
+) -> sys::fmi2Status {
     // SAFETY: FMI 2.0 pointer rules, passed on.
     unsafe { set_values::<M, f64>(c, "fmi2SetReal", VarType::Real, vr, n, value, |x| Value::Real(*x)) }
 }
@@ -663,7 +676,8 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn unsupported<M: Model>(c: sys::fmi2Component, func: &'static str, why: &'static str) -> sys::fmi2Status {
-    let body = |i: &mut Instance<M>| i.error(format!("{func}: not supported by {} ({why})", M::info().model_identifier));
+    let body =
+        |i: &mut Instance<M>| i.error(format!("{func}: not supported by {} ({why})", M::info().model_identifier));
     // SAFETY: FMI 2.0 handle rules.
     unsafe { with::<M>(c, func, body) }
 }
@@ -754,9 +768,9 @@ macro_rules! export_fmi2 {
         mod __fmi2_exports {
             #![allow(non_snake_case, clippy::missing_safety_doc, clippy::undocumented_unsafe_blocks)]
             use super::*;
+            use std::ffi::c_char;
             use $crate::__fmi_sys::fmi2 as sys;
             use $crate::fmi2::abi;
-            use std::ffi::c_char;
             type M = $m;
 
             macro_rules! check {

@@ -193,7 +193,14 @@ impl<M: Model> Instance<M> {
                 ),
             ));
         }
-        Ok(Instance { magic: M::MAGIC, logger, live: InstanceData::fresh(), saved: Vec::new(), events: Vec::new(), guid: own })
+        Ok(Instance {
+            magic: M::MAGIC,
+            logger,
+            live: InstanceData::fresh(),
+            saved: Vec::new(),
+            events: Vec::new(),
+            guid: own,
+        })
     }
 
     /// Marks the instance as dead (just before it is freed), so a stale handle to memory that
@@ -330,7 +337,11 @@ impl<M: Model> Instance<M> {
                     return self.refuse(&e, FUNC);
                 }
                 let name = M::info().model_identifier;
-                self.logger.log(Status::Ok, Category::Events, &format!("{name} initialized at t = {} s", self.live.time));
+                self.logger.log(
+                    Status::Ok,
+                    Category::Events,
+                    &format!("{name} initialized at t = {} s", self.live.time),
+                );
                 Status::Ok
             }
             Err(e) => self.refuse(&e, FUNC),
@@ -382,7 +393,9 @@ impl<M: Model> Instance<M> {
         let vars = Self::vars();
         let model = M::info().model_identifier;
         match vars.get(vr as usize) {
-            None => Err(self.error(format!("{func}: unknown value reference {vr} ({model} has 0..{})", vars.len() - 1))),
+            None => {
+                Err(self.error(format!("{func}: unknown value reference {vr} ({model} has 0..{})", vars.len() - 1)))
+            }
             Some(v) if v.ty != ty => Err(self.error(format!(
                 "{func}: value reference {vr} is the {} variable \"{}\", not a {} variable",
                 v.ty.as_str(),
@@ -394,7 +407,14 @@ impl<M: Model> Instance<M> {
     }
 
     /// `fmi2Get{Real,Integer,Boolean,String}`: reads `vrs` into `out` via `read`.
-    pub(crate) fn get<T>(&mut self, func: &str, ty: VarType, vrs: &[u32], out: &mut [T], read: impl Fn(&Value) -> T) -> Status {
+    pub(crate) fn get<T>(
+        &mut self,
+        func: &str,
+        ty: VarType,
+        vrs: &[u32],
+        out: &mut [T],
+        read: impl Fn(&Value) -> T,
+    ) -> Status {
         if let Err(s) =
             self.require(func, &[Phase::InitializationMode, Phase::StepComplete, Phase::Terminated, Phase::Error])
         {
@@ -404,7 +424,8 @@ impl<M: Model> Instance<M> {
         for &vr in vrs {
             match self.check_vr(func, vr, ty) {
                 Ok(i) => {
-                    needs_outputs |= matches!(Self::vars()[i].causality, Causality::Output | Causality::CalculatedParameter)
+                    needs_outputs |=
+                        matches!(Self::vars()[i].causality, Causality::Output | Causality::CalculatedParameter)
                 }
                 Err(s) => return s,
             }

@@ -103,7 +103,8 @@ pub enum Category {
 
 impl Category {
     /// All categories, in `LogCategories` order.
-    pub const ALL: [Category; 5] = [Category::Events, Category::Warning, Category::Error, Category::Fatal, Category::All];
+    pub const ALL: [Category; 5] =
+        [Category::Events, Category::Warning, Category::Error, Category::Fatal, Category::All];
 
     /// The category's name in the model description.
     pub fn name(self) -> &'static str {

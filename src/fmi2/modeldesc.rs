@@ -19,11 +19,11 @@ pub struct ModelInfo {
     pub description: &'static str,
     /// The model's version (the crate's).
     pub version: &'static str,
-    /// DefaultExperiment startTime [s].
+    /// DefaultExperiment startTime \[s\].
     pub default_start: f64,
-    /// DefaultExperiment stopTime [s].
+    /// DefaultExperiment stopTime \[s\].
     pub default_stop: f64,
-    /// DefaultExperiment stepSize [s].
+    /// DefaultExperiment stepSize \[s\].
     pub default_step: f64,
     /// HTML fragment for `documentation/index.html` (equations, assumptions).
     pub documentation: &'static str,

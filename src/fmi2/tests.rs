@@ -1,0 +1,330 @@
+//! The export layer's state machine with a toy model: every FMI function in every state is
+//! either allowed or refused with `fmi2Error` and a message naming the function and the state.
+
+use super::abi;
+use super::{instance_magic, Model, ModelError, ModelInfo, Values, VarDef, Variability};
+use fmi_sys::fmi2 as sys;
+use std::ffi::CString;
+use std::sync::Mutex;
+
+crate::var_table! {
+    /// Handles of the toy model.
+    pub struct V => VARS {
+        x: Real = real_input("m", 0.0, Variability::Continuous, "input; doStep fails below 0, panics above 1"),
+        y: Real = real_output("m", Variability::Continuous, "2 x"),
+    }
+}
+
+static INFO: ModelInfo = ModelInfo {
+    model_identifier: "Toy",
+    description: "a toy model for the state machine",
+    version: "0",
+    default_start: 0.0,
+    default_stop: 1.0,
+    default_step: 0.1,
+    documentation: "",
+};
+
+#[derive(Clone)]
+struct Toy;
+
+impl Model for Toy {
+    type State = ();
+    const MAGIC: u64 = instance_magic(&INFO, &VARS);
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+    fn variables() -> &'static [VarDef] {
+        &VARS
+    }
+    fn setup(_: &Values, _: f64) -> Result<Self, ModelError> {
+        Ok(Toy)
+    }
+    fn outputs(&self, v: &mut Values, _: f64) -> Result<(), ModelError> {
+        let x = v.real(V::x);
+        v.set_real(V::y, 2.0 * x);
+        Ok(())
+    }
+    fn do_step(&mut self, v: &Values, _: f64, _: f64, _: &mut Vec<String>) -> Result<(), ModelError> {
+        let x = v.real(V::x);
+        if x > 1.0 {
+            panic!("x > 1");
+        }
+        if x < 0.0 {
+            return Err(ModelError::error("x < 0"));
+        }
+        Ok(())
+    }
+    fn state(&self) {}
+    fn restore(_: &Values, _: f64, _: f64, _: ()) -> Result<Self, ModelError> {
+        Ok(Toy)
+    }
+}
+
+/// Log lines per thread (tests run in parallel; each reads its own).
+static LOG: Mutex<Vec<(std::thread::ThreadId, String)>> = Mutex::new(Vec::new());
+struct Capture;
+impl log::Log for Capture {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, r: &log::Record) {
+        LOG.lock().unwrap().push((std::thread::current().id(), format!("{}", r.args())));
+    }
+    fn flush(&self) {}
+}
+static CAPTURE: Capture = Capture;
+
+fn my_log() -> Vec<String> {
+    let me = std::thread::current().id();
+    LOG.lock().unwrap().iter().filter(|(t, _)| *t == me).map(|(_, m)| m.clone()).collect()
+}
+
+const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
+const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum State {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+const STATES: [State; 6] = [
+    State::Instantiated,
+    State::InitializationMode,
+    State::StepComplete,
+    State::Terminated,
+    State::Error,
+    State::Fatal,
+];
+
+struct Host {
+    c: sys::fmi2Component,
+    _cb: Box<sys::fmi2CallbackFunctions>,
+}
+
+impl Host {
+    /// A toy instance brought into `state` through the calls a master makes.
+    fn new(state: State) -> Host {
+        let _ = log::set_logger(&CAPTURE);
+        log::set_max_level(log::LevelFilter::Trace);
+        let cb = Box::new(sys::fmi2CallbackFunctions {
+            logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        });
+        let name = CString::new("toy").unwrap();
+        let guid = CString::new(super::modeldesc::guid(&INFO, &VARS).unwrap()).unwrap();
+        // SAFETY: valid strings and callbacks that outlive the instance.
+        let c = unsafe {
+            abi::instantiate::<Toy>(
+                name.as_ptr(),
+                sys::fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &*cb,
+                0,
+                0,
+            )
+        };
+        assert!(!c.is_null());
+        let h = Host { c, _cb: cb };
+        // SAFETY: `c` is a live toy instance; the calls follow FMI 2.0.
+        unsafe {
+            if state == State::Instantiated {
+                return h;
+            }
+            assert_eq!(abi::setup_experiment::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!(abi::enter_initialization_mode::<Toy>(c), OK);
+            if state == State::InitializationMode {
+                return h;
+            }
+            assert_eq!(abi::exit_initialization_mode::<Toy>(c), OK);
+            match state {
+                State::Terminated => assert_eq!(abi::terminate::<Toy>(c), OK),
+                State::Error => {
+                    h.set_x(-1.0);
+                    assert_eq!(abi::do_step::<Toy>(c, 0.0, 0.1, 1), ERROR);
+                }
+                State::Fatal => {
+                    h.set_x(2.0);
+                    assert_eq!(abi::do_step::<Toy>(c, 0.0, 0.1, 1), sys::fmi2Status_fmi2Fatal);
+                }
+                _ => {}
+            }
+        }
+        h
+    }
+
+    fn set_x(&self, x: f64) -> sys::fmi2Status {
+        let vr = [V::x.vr() as u32];
+        // SAFETY: arrays of one element.
+        unsafe { abi::set_real::<Toy>(self.c, vr.as_ptr(), 1, [x].as_ptr()) }
+    }
+}
+
+impl Drop for Host {
+    fn drop(&mut self) {
+        // SAFETY: `c` is a live toy instance, freed once.
+        unsafe { abi::free_instance::<Toy>(self.c) }
+    }
+}
+
+type Call = fn(&Host) -> sys::fmi2Status;
+
+/// The functions with their FMI names and the states in which they are allowed.
+#[allow(clippy::undocumented_unsafe_blocks)] // one SAFETY comment for all closures, below
+fn calls() -> Vec<(&'static str, Call, &'static [State])> {
+    use State::*;
+    const ALL_BUT_FATAL: &[State] = &[Instantiated, InitializationMode, StepComplete, Terminated, Error];
+    // SAFETY (every closure): `h.c` is a live toy instance and every pointer argument points to
+    // a local array of the length passed.
+    vec![
+        (
+            "fmi2SetDebugLogging",
+            |h| unsafe { abi::set_debug_logging::<Toy>(h.c, 1, 0, std::ptr::null()) },
+            ALL_BUT_FATAL,
+        ),
+        ("fmi2SetupExperiment", |h| unsafe { abi::setup_experiment::<Toy>(h.c, 0, 0.0, 0.0, 0, 0.0) }, &[Instantiated]),
+        ("fmi2EnterInitializationMode", |h| unsafe { abi::enter_initialization_mode::<Toy>(h.c) }, &[Instantiated]),
+        ("fmi2ExitInitializationMode", |h| unsafe { abi::exit_initialization_mode::<Toy>(h.c) }, &[InitializationMode]),
+        ("fmi2Terminate", |h| unsafe { abi::terminate::<Toy>(h.c) }, &[StepComplete]),
+        ("fmi2Reset", |h| unsafe { abi::reset::<Toy>(h.c) }, ALL_BUT_FATAL),
+        (
+            "fmi2GetReal",
+            |h| unsafe {
+                let mut y = [0.0];
+                abi::get_real::<Toy>(h.c, [V::y.vr() as u32].as_ptr(), 1, y.as_mut_ptr())
+            },
+            &[InitializationMode, StepComplete, Terminated, Error],
+        ),
+        ("fmi2SetReal", |h| h.set_x(0.5), &[Instantiated, InitializationMode, StepComplete]),
+        ("fmi2DoStep", |h| unsafe { abi::do_step::<Toy>(h.c, 0.0, 0.1, 1) }, &[StepComplete]),
+        (
+            "fmi2GetFMUstate",
+            |h| unsafe {
+                let mut s: sys::fmi2FMUstate = std::ptr::null_mut();
+                let r = abi::get_fmu_state::<Toy>(h.c, &mut s);
+                if r == OK {
+                    assert_eq!(abi::free_fmu_state::<Toy>(h.c, &mut s), OK);
+                }
+                r
+            },
+            ALL_BUT_FATAL,
+        ),
+        (
+            "fmi2GetRealStatus",
+            |h| unsafe {
+                let mut t = 0.0;
+                abi::get_real_status::<Toy>(h.c, sys::fmi2StatusKind_fmi2LastSuccessfulTime, &mut t)
+            },
+            &[StepComplete, Terminated],
+        ),
+        (
+            "fmi2GetBooleanStatus",
+            |h| unsafe {
+                let mut b = 0;
+                abi::get_boolean_status::<Toy>(h.c, sys::fmi2StatusKind_fmi2Terminated, &mut b)
+            },
+            &[StepComplete, Terminated],
+        ),
+        ("fmi2CancelStep", |h| unsafe { abi::unsupported::<Toy>(h.c, "fmi2CancelStep", "no async") }, &[]),
+    ]
+}
+
+#[test]
+fn every_function_in_every_state_is_allowed_or_refused_with_its_message() {
+    for (name, call, allowed) in calls() {
+        for state in STATES {
+            let host = Host::new(state);
+            let before = my_log().len();
+            let s = call(&host);
+            let new: Vec<String> = my_log()[before..].to_vec();
+            if allowed.contains(&state) {
+                assert_eq!(s, OK, "{name} in {state:?} must be allowed; log: {new:?}");
+            } else {
+                assert_eq!(s, ERROR, "{name} in {state:?} must be refused");
+                let why = if state == State::Fatal {
+                    "state Fatal".to_string()
+                } else if allowed.is_empty() {
+                    "not supported".to_string()
+                } else {
+                    format!("not allowed in state {state:?}")
+                };
+                assert!(
+                    new.iter().any(|m| m.contains(name) && m.contains(&why)),
+                    "{name} in {state:?}: expected a message with {why:?}, got {new:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_handle_of_another_model_or_no_instance_is_refused_without_use() {
+    let host = Host::new(State::StepComplete);
+    // a buffer that is not an instance (its first word is not the magic)
+    let mut junk = [0u64; 64];
+    let bogus = junk.as_mut_ptr() as sys::fmi2Component;
+    // SAFETY: `bogus` points to 512 readable bytes; only the first word is read.
+    unsafe {
+        assert_eq!(abi::do_step::<Toy>(bogus, 0.0, 0.1, 1), ERROR);
+        assert_eq!(abi::do_step::<Toy>(std::ptr::null_mut(), 0.0, 0.1, 1), ERROR);
+        // misaligned
+        let odd = (junk.as_mut_ptr() as *mut u8).add(1) as sys::fmi2Component;
+        assert_eq!(abi::reset::<Toy>(odd), ERROR);
+        // the toy's handle given to WebPlant's functions
+        assert_eq!(abi::do_step::<crate::models::plant::WebPlant>(host.c, 0.0, 0.1, 1), ERROR);
+        assert_eq!(abi::do_step::<Toy>(host.c, 0.0, 0.1, 1), OK);
+    }
+    assert!(junk.iter().all(|&w| w == 0), "nothing was written through a bad handle");
+}
+
+#[test]
+fn rejected_sets_change_nothing() {
+    let host = Host::new(State::StepComplete);
+    assert_eq!(host.set_x(0.25), OK);
+    let vr = [V::x.vr() as u32, 99];
+    // SAFETY: arrays of two elements.
+    let s = unsafe { abi::set_real::<Toy>(host.c, vr.as_ptr(), 2, [0.75, 1.0].as_ptr()) };
+    assert_eq!(s, ERROR);
+    assert!(my_log().iter().any(|m| m.contains("unknown value reference 99")));
+    let mut y = [0.0];
+    // SAFETY: arrays of one element.
+    unsafe { abi::get_real::<Toy>(host.c, [V::y.vr() as u32].as_ptr(), 1, y.as_mut_ptr()) };
+    assert_eq!(y[0], 0.5, "x kept its value 0.25 (y = 2 x)");
+}
+
+#[test]
+fn time_checks_are_tied_to_the_step_and_the_resolution_of_the_time() {
+    let host = Host::new(State::Instantiated);
+    // SAFETY: a live toy instance; FMI 2.0 calling sequence.
+    unsafe {
+        assert_eq!(abi::setup_experiment::<Toy>(host.c, 0, 0.0, 1e17, 0, 0.0), OK);
+        assert_eq!(abi::enter_initialization_mode::<Toy>(host.c), OK);
+        assert_eq!(abi::exit_initialization_mode::<Toy>(host.c), OK);
+        // 1 ms cannot advance a double at 1e17 s (its resolution there is 16 s)
+        assert_eq!(abi::do_step::<Toy>(host.c, 1e17, 1e-3, 1), ERROR);
+        assert!(my_log().iter().any(|m| m.contains("does not advance the time")));
+        assert_eq!(abi::do_step::<Toy>(host.c, 1e17, 64.0, 1), OK);
+    }
+    let host = Host::new(State::Instantiated);
+    // SAFETY: as above.
+    unsafe {
+        assert_eq!(abi::setup_experiment::<Toy>(host.c, 0, 0.0, 1e6, 0, 0.0), OK);
+        assert_eq!(abi::enter_initialization_mode::<Toy>(host.c), OK);
+        assert_eq!(abi::exit_initialization_mode::<Toy>(host.c), OK);
+        // 0.9 ms away from the instance's time: refused at 1e6 s as anywhere else
+        assert_eq!(abi::do_step::<Toy>(host.c, 1e6 + 9e-4, 1e-3, 1), ERROR);
+        assert!(my_log().iter().any(|m| m.contains("does not match the instance's time")));
+        // a few ulps away (a master that sums its steps): accepted
+        let t = 1e6 + 2.0 * (f64::from_bits(1e6f64.to_bits() + 1) - 1e6);
+        assert_eq!(abi::do_step::<Toy>(host.c, t, 1e-3, 1), OK);
+    }
+}

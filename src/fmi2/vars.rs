@@ -551,6 +551,7 @@ macro_rules! var_table {
         #[allow(non_upper_case_globals)]
         impl $handles {
             /// Number of inputs and outputs.
+            #[allow(dead_code)]
             pub const COUNT: usize = [$(stringify!($id)),*].len();
             $(
                 #[doc = concat!("`", stringify!($id), "`")]

@@ -42,7 +42,8 @@ var_table! {
 }
 
 const N_VARS: usize = V::COUNT + PlantParams::COUNT;
-const VAR_ROWS: [VarDef; N_VARS] = concat::<{ V::COUNT }, { PlantParams::COUNT }, N_VARS>(IO, param_rows(&PlantParams::TABLE));
+const VAR_ROWS: [VarDef; N_VARS] =
+    concat::<{ V::COUNT }, { PlantParams::COUNT }, N_VARS>(IO, param_rows(&PlantParams::TABLE));
 /// WebPlant's variable table: inputs and outputs, then the plant parameters.
 pub static VARS: [VarDef; N_VARS] = VAR_ROWS;
 

@@ -65,7 +65,7 @@ impl Plant {
         Ok((R_u, R_r))
     }
 
-    /// External (non-friction) torques `(T_ext_u, T_ext_r)` [N·m] on the unwind and rewind
+    /// External (non-friction) torques `(T_ext_u, T_ext_r)` \[N·m\] on the unwind and rewind
     /// rolls in state `s`, positive in each roll's forward direction:
     /// `T_ext_u = R_u t − K_u u_u − W_u e_u sin(θ_u + φ_u)`, `T_ext_r = K_r u_r − R_r t`.
     /// A roll at rest is stuck iff [`is_stuck_torque`](super::is_stuck_torque)`(T_ext, C_s)`.

@@ -3,7 +3,7 @@
 
 /// Relative slack of the stick test, see [`is_stuck_torque`].
 pub const STICK_REL_TOL: f64 = 1e-12;
-/// Absolute slack of the stick test [N·m], see [`is_stuck_torque`].
+/// Absolute slack of the stick test \[N·m\], see [`is_stuck_torque`].
 pub const STICK_ABS_TOL: f64 = 1e-15;
 
 /// The Karnopp stick test: a roll inside the speed window with external torque `t_ext` is
@@ -23,11 +23,11 @@ pub fn is_stuck_torque(t_ext: f64, c_s: f64) -> bool {
 /// Friction data of one roll.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Roll {
-    /// Viscous coefficient [N·m·s/rad].
+    /// Viscous coefficient \[N·m·s/rad\].
     pub b: f64,
-    /// Coulomb torque [N·m].
+    /// Coulomb torque \[N·m\].
     pub c: f64,
-    /// Static (breakaway) torque [N·m].
+    /// Static (breakaway) torque \[N·m\].
     pub c_s: f64,
 }
 

@@ -30,7 +30,7 @@ impl Plant {
         Ok(n as u64)
     }
 
-    /// Advance by `h` [s] with the inputs held, in `n = ceil(h / max_step)` equal RK4
+    /// Advance by `h` \[s\] with the inputs held, in `n = ceil(h / max_step)` equal RK4
     /// sub-steps (a ratio within 1e-9 of an integer counts as that integer, so 1 ms / 0.25 ms
     /// gives exactly 4 sub-steps; with `tau_lc > 0` the sub-step is also kept `<= tau_lc`).
     ///
@@ -75,9 +75,7 @@ impl Plant {
         // decelerating roll at a small non-zero speed.
         let sg_u = frozen_sign(s0.omega_u, p.omega_eps);
         let sg_r = frozen_sign(s0.omega_r, p.omega_eps);
-        let x = rk4_step(0.0, &s0.to_array(), dt, |_, x| {
-            self.rhs(&PlantState::from_array(*x), u_u, u_r, sg_u, sg_r)
-        })?;
+        let x = rk4_step(0.0, &s0.to_array(), dt, |_, x| self.rhs(&PlantState::from_array(*x), u_u, u_r, sg_u, sg_r))?;
         let mut s = PlantState::from_array(x);
         if !p.web_attached {
             s.tension = 0.0;

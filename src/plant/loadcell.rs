@@ -8,16 +8,16 @@ use std::f64::consts::PI;
 /// The noise source of the load cell.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LoadCellNoise {
-    /// Standard deviation [N]; 0 = off.
+    /// Standard deviation \[N\]; 0 = off.
     sd: f64,
     /// Generator state (splitmix64).
     rng: u64,
-    /// The current sample [N].
+    /// The current sample \[N\].
     sample: f64,
 }
 
 impl LoadCellNoise {
-    /// A noise source of standard deviation `sd` [N] seeded with `seed`, with its first sample drawn.
+    /// A noise source of standard deviation `sd` \[N\] seeded with `seed`, with its first sample drawn.
     pub fn new(sd: f64, seed: u64) -> LoadCellNoise {
         let mut n = LoadCellNoise { sd, rng: seed, sample: 0.0 };
         n.draw();
@@ -29,12 +29,12 @@ impl LoadCellNoise {
         self.sample = if self.sd > 0.0 { self.sd * gaussian(&mut self.rng) } else { 0.0 };
     }
 
-    /// The current sample [N].
+    /// The current sample \[N\].
     pub fn sample(&self) -> f64 {
         self.sample
     }
 
-    /// The standard deviation [N].
+    /// The standard deviation \[N\].
     pub fn sd(&self) -> f64 {
         self.sd
     }

@@ -1,7 +1,7 @@
 //! The direct unwind/rewind web transport of Lin (2003), Fig. 1 (docs/model.md §1).
 //!
-//! Plain Rust, no FMI. States (all SI): web tension `t` [N], roll speeds `ω_u`, `ω_r`
-//! [rad/s], roll angles `θ_u`, `θ_r` [rad] and the load-cell lag state [N]. Equations:
+//! Plain Rust, no FMI. States (all SI): web tension `t` \[N\], roll speeds `ω_u`, `ω_r`
+//! \[rad/s\], roll angles `θ_u`, `θ_r` \[rad\] and the load-cell lag state \[N\]. Equations:
 //!
 //! ```text
 //! (1) J_u(R_u) dω_u/dt = R_u t − K_u u_u − T_fu − W_u e_u sin(θ_u + φ_u)
@@ -80,12 +80,12 @@ impl Plant {
         self.state = PlantState::at_rest(t0);
     }
 
-    /// Current unwind radius [m], (29).
+    /// Current unwind radius \[m\], (29).
     pub fn radius_u(&self) -> f64 {
         self.radius_u_of(&self.state)
     }
 
-    /// Current rewind radius [m], (30).
+    /// Current rewind radius \[m\], (30).
     pub fn radius_r(&self) -> f64 {
         self.radius_r_of(&self.state)
     }

@@ -29,15 +29,15 @@ const B0: f64 = 5.0e-5 * G0;
 /// Motor torque constant: 0.01 kgf·m/V = 0.0980665 N·m/V.
 const KM0: f64 = 0.01 * G0;
 
-/// Default largest RK4 sub-step [s]; 1 ms controller samples are exactly 4 sub-steps.
+/// Default largest RK4 sub-step \[s\]; 1 ms controller samples are exactly 4 sub-steps.
 /// Measured on the 10 s start-up under a 1 ms load-cell PI loop (`report_convergence_table`),
 /// the largest tension change on halving the step, relative to max(|t|, 4.9 N), is 1.5e-6 at
 /// 1 ms, 9.4e-8 at 0.5 ms, 5.9e-9 at 0.25 ms (RK4's fourth order); 0.25 ms keeps a margin of
 /// more than 100 below 1e-6 for stiffer webs or faster speeds.
 pub const MAX_STEP_DEFAULT: f64 = 2.5e-4;
-/// Smallest accepted `max_step` [s] (guards against absurd run times).
+/// Smallest accepted `max_step` \[s\] (guards against absurd run times).
 pub const MAX_STEP_MIN: f64 = 1e-7;
-/// Smallest accepted non-zero `tau_lc` [s].
+/// Smallest accepted non-zero `tau_lc` \[s\].
 pub const TAU_LC_MIN: f64 = 1e-6;
 
 param_table! {
@@ -125,19 +125,19 @@ impl PlantParams {
         }
     }
 
-    /// Coefficient `π ρ w / 2` of the wound-web inertia [kg/m²].
+    /// Coefficient `π ρ w / 2` of the wound-web inertia \[kg/m²\].
     #[inline]
     fn wound_coeff(&self) -> f64 {
         0.5 * PI * self.rho * self.w
     }
 
-    /// Unwind roll inertia `J_u(R) = J_fix_u + (π ρ w / 2)(R⁴ − R_core⁴)` [kg·m²].
+    /// Unwind roll inertia `J_u(R) = J_fix_u + (π ρ w / 2)(R⁴ − R_core⁴)` \[kg·m²\].
     #[inline]
     pub fn inertia_u(&self, R: f64) -> f64 {
         self.J_fix_u + self.wound_coeff() * (pow4(R) - pow4(self.R_core))
     }
 
-    /// Rewind roll inertia `J_r(R) = J_fix_r + (π ρ w / 2)(R⁴ − R_core⁴)` [kg·m²].
+    /// Rewind roll inertia `J_r(R) = J_fix_r + (π ρ w / 2)(R⁴ − R_core⁴)` \[kg·m²\].
     #[inline]
     pub fn inertia_r(&self, R: f64) -> f64 {
         self.J_fix_r + self.wound_coeff() * (pow4(R) - pow4(self.R_core))
@@ -148,7 +148,7 @@ impl PlantParams {
         J_total - self.wound_coeff() * (pow4(R) - pow4(self.R_core))
     }
 
-    /// Upper bound [rad/s] of the undamped web-spring frequency `sqrt(K (R_u²/J_u + R_r²/J_r))`
+    /// Upper bound \[rad/s\] of the undamped web-spring frequency `sqrt(K (R_u²/J_u + R_r²/J_r))`
     /// over all reachable radii (unwind in `[R_core, R_u0]`, rewind in `[R_r0, ∞)`).
     pub fn spring_frequency_bound(&self) -> f64 {
         let c = self.wound_coeff();
@@ -173,7 +173,7 @@ impl PlantParams {
         (self.K * (ru + rr)).sqrt()
     }
 
-    /// Mass of the web wound on the unwind roll at `R_u0` [kg].
+    /// Mass of the web wound on the unwind roll at `R_u0` \[kg\].
     pub fn unwind_web_mass(&self) -> f64 {
         self.rho * self.w * PI * (self.R_u0 * self.R_u0 - self.R_core * self.R_core)
     }

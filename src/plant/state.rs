@@ -6,17 +6,17 @@ use std::fmt;
 /// Plant state (all SI).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlantState {
-    /// Web tension [N], never negative.
+    /// Web tension \[N\], never negative.
     pub tension: f64,
-    /// Unwind roll speed [rad/s].
+    /// Unwind roll speed \[rad/s\].
     pub omega_u: f64,
-    /// Rewind roll speed [rad/s].
+    /// Rewind roll speed \[rad/s\].
     pub omega_r: f64,
-    /// Unwind roll angle since start [rad].
+    /// Unwind roll angle since start \[rad\].
     pub theta_u: f64,
-    /// Rewind roll angle since start [rad].
+    /// Rewind roll angle since start \[rad\].
     pub theta_r: f64,
-    /// Load-cell lag state [N]; equals `tension` when `tau_lc = 0`.
+    /// Load-cell lag state \[N\]; equals `tension` when `tau_lc = 0`.
     pub tension_lc: f64,
 }
 
@@ -47,44 +47,44 @@ impl PlantState {
 /// What the plant shows to the outside (the WebPlant FMU outputs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantOutputs {
-    /// Unwind roll speed [rad/s].
+    /// Unwind roll speed \[rad/s\].
     pub omega_u: f64,
-    /// Rewind roll speed [rad/s].
+    /// Rewind roll speed \[rad/s\].
     pub omega_r: f64,
-    /// Unwind roll angle since start [rad].
+    /// Unwind roll angle since start \[rad\].
     pub theta_u: f64,
-    /// Rewind roll angle since start [rad].
+    /// Rewind roll angle since start \[rad\].
     pub theta_r: f64,
-    /// Load-cell reading [N] (the lag state when `tau_lc > 0`).
+    /// Load-cell reading \[N\] (the lag state when `tau_lc > 0`).
     pub tension: f64,
-    /// Unwind surface speed [m/s].
+    /// Unwind surface speed \[m/s\].
     pub v_u: f64,
-    /// Rewind surface speed [m/s].
+    /// Rewind surface speed \[m/s\].
     pub v_r: f64,
-    /// Unwind radius [m].
+    /// Unwind radius \[m\].
     pub R_u: f64,
-    /// Rewind radius [m].
+    /// Rewind radius \[m\].
     pub R_r: f64,
 }
 
 /// Errors of the plant integration.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlantError {
-    /// The unwind roll ran out of web: `R_u <= R_core`. `time_hint` is the time [s] from the
+    /// The unwind roll ran out of web: `R_u <= R_core`. `time_hint` is the time \[s\] from the
     /// start of the failing `advance` call to the start of the sub-step in which it happened
     /// (0 from `derivatives`).
     UnwindCoreReached {
-        /// Time into the step [s].
+        /// Time into the step \[s\].
         time_hint: f64,
-        /// The radius reached [m].
+        /// The radius reached \[m\].
         radius: f64,
     },
     /// The rewind roll turned backwards more than one turn past its core:
     /// `R_r0 + h θ_r/2π < R_core − h`.
     RewindCoreReached {
-        /// Time into the step [s].
+        /// Time into the step \[s\].
         time_hint: f64,
-        /// The spiral radius reached [m].
+        /// The spiral radius reached \[m\].
         radius: f64,
     },
     /// A NaN/infinite input, or the state stopped being finite.

@@ -14,7 +14,7 @@ fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
-/// The start-up speed profile of MODEL.md §4 [m/s].
+/// The start-up speed profile of MODEL.md §4 \[m/s\].
 fn v_ref(t: f64) -> f64 {
     if t < 2.0 {
         0.0
@@ -62,10 +62,7 @@ fn startup_lc(params: PlantParams, t_end: f64) -> (Vec<f64>, Plant) {
 }
 
 fn max_rel_diff(a: &[f64], b: &[f64], scale: f64) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs() / x.abs().max(scale))
-        .fold(0.0, f64::max)
+    a.iter().zip(b).map(|(x, y)| (x - y).abs() / x.abs().max(scale)).fold(0.0, f64::max)
 }
 
 #[test]
@@ -99,11 +96,8 @@ fn at_rest_within_static_friction_both_rolls_stay_stuck() {
     let t0 = p.tension_0;
     // the unwind on the verge of forward slip, computed in two different
     // orders as a controller might (MODEL.md §5)
-    let candidates = [
-        (p.R_u0 * t0 - p.C_su) / p.K_u,
-        p.R_u0 * t0 / p.K_u - p.C_su / p.K_u,
-        (t0 * p.R_u0 - p.C_su) * (1.0 / p.K_u),
-    ];
+    let candidates =
+        [(p.R_u0 * t0 - p.C_su) / p.K_u, p.R_u0 * t0 / p.K_u - p.C_su / p.K_u, (t0 * p.R_u0 - p.C_su) * (1.0 / p.K_u)];
     // the observer start (Case 1, Ĉ = 0): t(0) = t_ref + C_s/R_u0, u_u = R_u0 t_ref/K_u
     let t_case1 = t0 + p.C_su / p.R_u0;
     let case1 = (t_case1, p.R_u0 * t0 / p.K_u);
@@ -180,7 +174,18 @@ fn tension_relaxes_to_steady_state_of_span_equation() {
 fn tension_equation_alone_has_time_constant_l_over_vr() {
     // Huge inertias hold the speeds; from t = 0 the tension follows
     // t_ss (1 − exp(−V_r t / L)), V_r/L = 1.002/0.3 s⁻¹.
-    let p = PlantParams { h: 1e-15, J_fix_u: 1e9, J_fix_r: 1e9, b_u: 0.0, b_r: 0.0, C_u: 0.0, C_r: 0.0, C_su: 0.0, C_sr: 0.0, ..defaults() };
+    let p = PlantParams {
+        h: 1e-15,
+        J_fix_u: 1e9,
+        J_fix_r: 1e9,
+        b_u: 0.0,
+        b_r: 0.0,
+        C_u: 0.0,
+        C_r: 0.0,
+        C_su: 0.0,
+        C_sr: 0.0,
+        ..defaults()
+    };
     let (v_u, v_r) = (1.0, 1.002);
     let t_ss = p.K * p.L * (v_r - v_u) / v_r;
     let mut plant = Plant::new(p.clone()).unwrap();
@@ -348,7 +353,12 @@ fn unwinding_past_the_core_is_an_error() {
     let mut plant = Plant::new(p.clone()).unwrap();
     // 1 µm of web left above the core, running forward at 100 rad/s with no
     // brake and no tension: gone in ≈ 2π · 1e-6/(40e-6 · 100) ≈ 1.6 ms
-    plant.state = PlantState { tension: 0.0, omega_u: 100.0, theta_u: 2.0 * PI * (p.R_u0 - p.R_core - 1e-6) / p.h, ..PlantState::at_rest(0.0) };
+    plant.state = PlantState {
+        tension: 0.0,
+        omega_u: 100.0,
+        theta_u: 2.0 * PI * (p.R_u0 - p.R_core - 1e-6) / p.h,
+        ..PlantState::at_rest(0.0)
+    };
     let before = plant.state;
     let err = plant.advance(0.0, 0.0, 0.01).unwrap_err();
     match err {
@@ -503,10 +513,7 @@ fn halving_max_step_changes_startup_tension_by_less_than_1e6() {
 fn report_convergence_table() {
     let p = defaults();
     let steps = [1e-3, 5e-4, 2.5e-4, 1.25e-4, 1e-4, 5e-5, 2.5e-5];
-    let runs: Vec<_> = steps
-        .iter()
-        .map(|&h| startup_lc(PlantParams { max_step: h, ..p.clone() }, 10.0).0)
-        .collect();
+    let runs: Vec<_> = steps.iter().map(|&h| startup_lc(PlantParams { max_step: h, ..p.clone() }, 10.0).0).collect();
     let reference = runs.last().unwrap();
     for (i, h) in steps.iter().enumerate() {
         let half = if i + 1 < steps.len() && steps[i + 1] * 2.0 == *h {
@@ -514,10 +521,7 @@ fn report_convergence_table() {
         } else {
             "-".into()
         };
-        println!(
-            "max_step {h:.3e}: vs 2.5e-5 {:.3e}, vs half {half}",
-            max_rel_diff(&runs[i], reference, p.tension_0)
-        );
+        println!("max_step {h:.3e}: vs 2.5e-5 {:.3e}, vs half {half}", max_rel_diff(&runs[i], reference, p.tension_0));
     }
     // with an eccentric unwind (e_u = 1 mm, W_u = web weight)
     let pe = PlantParams { e_u: 1e-3, ..p.clone() };
