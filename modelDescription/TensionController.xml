@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TensionController" guid="{eb5a5e29-8074-d4ce-cb9e-f6d9c1462758}" description="Observer-based web tension controller with Coulomb friction, bearing friction and inertia compensation (Lin 2003), digital at sample_period" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TensionController" guid="{80010097-2913-beeb-06cc-cd52b8a086b0}" description="Observer-based web tension controller with Coulomb friction, bearing friction and inertia compensation (Lin 2003), digital at sample_period" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TensionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"><BaseUnit/></Unit>
@@ -76,40 +76,40 @@
     <ScalarVariable name="inertia_compensation" valueReference="14" description="gamma of the PI observer: add the filtered inertia torque to the estimate" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="b_hat" valueReference="15" description="Bearing friction coefficient used by the observer" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="b_hat" valueReference="15" description="Bearing friction coefficient used by the observer" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m.s/rad" min="0" start="0.0004903325"/>
     </ScalarVariable>
-    <ScalarVariable name="C_hat" valueReference="16" description="Coulomb friction torque used by the observer" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="C_hat" valueReference="16" description="Coulomb friction torque used by the observer" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m" min="0" start="0.034323275"/>
     </ScalarVariable>
     <ScalarVariable name="sample_period" valueReference="17" description="Controller sample time T_s" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="K_pt" valueReference="18" description="Tension PI proportional gain" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_pt" valueReference="18" description="Tension PI proportional gain" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V/N" min="0" start="0.04413"/>
     </ScalarVariable>
-    <ScalarVariable name="K_it" valueReference="19" description="Tension PI integral gain" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_it" valueReference="19" description="Tension PI integral gain" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V/(N.s)" min="0" start="0.5019"/>
     </ScalarVariable>
-    <ScalarVariable name="K_ps" valueReference="20" description="Speed PI proportional gain" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_ps" valueReference="20" description="Speed PI proportional gain" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V.s/rad" min="0" start="0.3686"/>
     </ScalarVariable>
-    <ScalarVariable name="K_is" valueReference="21" description="Speed PI integral gain" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_is" valueReference="21" description="Speed PI integral gain" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V/rad" min="0" start="2.58"/>
     </ScalarVariable>
-    <ScalarVariable name="K_po" valueReference="22" description="Observer proportional gain (2 J/tau_o)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_po" valueReference="22" description="Observer proportional gain (2 J/tau_o)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m.s/rad" min="0" start="0.00980665"/>
     </ScalarVariable>
-    <ScalarVariable name="K_io" valueReference="23" description="Observer integral gain (J/(zeta tau_o)^2)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_io" valueReference="23" description="Observer integral gain (J/(zeta tau_o)^2)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m/rad" min="0" start="0.032688833333333334"/>
     </ScalarVariable>
-    <ScalarVariable name="T_f" valueReference="24" description="Filtered inertia block time constant (tau_o/a)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="T_f" valueReference="24" description="Filtered inertia block time constant (tau_o/a)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="s" min="0" start="0.015"/>
     </ScalarVariable>
-    <ScalarVariable name="omega_f" valueReference="25" description="Song's filter natural frequency" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="omega_f" valueReference="25" description="Song's filter natural frequency" causality="parameter" variability="tunable" initial="exact">
       <Real unit="rad/s" min="0" start="66.7"/>
     </ScalarVariable>
-    <ScalarVariable name="zeta_f" valueReference="26" description="Song's filter damping ratio" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="zeta_f" valueReference="26" description="Song's filter damping ratio" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1" min="0" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="R_u0" valueReference="27" description="Controller's initial unwind radius" causality="parameter" variability="fixed" initial="exact">
@@ -139,16 +139,16 @@
     <ScalarVariable name="K_r" valueReference="35" description="Controller's rewind torque constant" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m/V" min="0" start="0.0980665"/>
     </ScalarVariable>
-    <ScalarVariable name="u_max" valueReference="36" description="Drive voltage limit (both drives, anti-windup)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="u_max" valueReference="36" description="Drive voltage limit (both drives, anti-windup)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V" min="0" start="10"/>
     </ScalarVariable>
     <ScalarVariable name="t_hold" valueReference="37" description="Speed profile: time at rest before the ramp" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0" start="2"/>
     </ScalarVariable>
-    <ScalarVariable name="accel" valueReference="38" description="Speed profile: surface acceleration of the ramp" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="accel" valueReference="38" description="Speed profile: surface acceleration of the ramp" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m/s2" min="0" start="0.7"/>
     </ScalarVariable>
-    <ScalarVariable name="v_final" valueReference="39" description="Speed profile: final surface speed" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="v_final" valueReference="39" description="Speed profile: final surface speed" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m/s" min="0" start="3.5"/>
     </ScalarVariable>
   </ModelVariables>

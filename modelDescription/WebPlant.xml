@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="WebPlant" guid="{607f9640-4913-7bd6-e77e-a22eca25e290}" description="Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="WebPlant" guid="{cfc324db-31f8-71cb-a0f1-dc955a6129ac}" description="Direct unwind/rewind web transport (Lin 2003, eqs. 1-8, 29-32): web tension, roll speeds and angles, stick-slip friction, roll radius and inertia, unwind eccentricity" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="WebPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
@@ -91,34 +91,34 @@
     <ScalarVariable name="J_fix_r" valueReference="21" description="Rewind motor + hub inertia (without web)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg.m2" min="0" start="0.0006782764181513111"/>
     </ScalarVariable>
-    <ScalarVariable name="b_u" valueReference="22" description="Unwind bearing (viscous) friction coefficient" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="b_u" valueReference="22" description="Unwind bearing (viscous) friction coefficient" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m.s/rad" min="0" start="0.0004903325"/>
     </ScalarVariable>
-    <ScalarVariable name="b_r" valueReference="23" description="Rewind bearing (viscous) friction coefficient" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="b_r" valueReference="23" description="Rewind bearing (viscous) friction coefficient" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m.s/rad" min="0" start="0.0004903325"/>
     </ScalarVariable>
-    <ScalarVariable name="C_u" valueReference="24" description="Unwind Coulomb friction torque" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="C_u" valueReference="24" description="Unwind Coulomb friction torque" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m" min="0" start="0.034323275"/>
     </ScalarVariable>
-    <ScalarVariable name="C_r" valueReference="25" description="Rewind Coulomb friction torque" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="C_r" valueReference="25" description="Rewind Coulomb friction torque" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m" min="0" start="0.034323275"/>
     </ScalarVariable>
-    <ScalarVariable name="C_su" valueReference="26" description="Unwind static (breakaway) friction torque, &gt;= C_u" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="C_su" valueReference="26" description="Unwind static (breakaway) friction torque, &gt;= C_u" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m" min="0" start="0.034323275"/>
     </ScalarVariable>
-    <ScalarVariable name="C_sr" valueReference="27" description="Rewind static (breakaway) friction torque, &gt;= C_r" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="C_sr" valueReference="27" description="Rewind static (breakaway) friction torque, &gt;= C_r" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m" min="0" start="0.034323275"/>
     </ScalarVariable>
-    <ScalarVariable name="K_u" valueReference="28" description="Unwind motor torque constant" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_u" valueReference="28" description="Unwind motor torque constant" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m/V" min="0" start="0.0980665"/>
     </ScalarVariable>
-    <ScalarVariable name="K_r" valueReference="29" description="Rewind motor torque constant" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_r" valueReference="29" description="Rewind motor torque constant" causality="parameter" variability="tunable" initial="exact">
       <Real unit="N.m/V" min="0" start="0.0980665"/>
     </ScalarVariable>
     <ScalarVariable name="W_u" valueReference="30" description="Weight of the unwind roll (eccentricity torque)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N" min="0" start="0.8125384696817294"/>
     </ScalarVariable>
-    <ScalarVariable name="e_u" valueReference="31" description="Eccentricity of the unwind roll" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="e_u" valueReference="31" description="Eccentricity of the unwind roll" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m" min="0" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="phi_u" valueReference="32" description="Initial angle of the eccentricity" causality="parameter" variability="fixed" initial="exact">

@@ -200,6 +200,17 @@ pub trait ParamSet: Sized + Clone + PartialEq + Default {
         Self::table().iter().zip(self.to_scalars()).filter_map(|(d, v)| d.check(v).err()).collect()
     }
 
+    /// `Ok` if `new` differs from `self` in tunable parameters only; otherwise the error names
+    /// the first fixed parameter that changed.
+    fn check_only_tunables_differ(&self, new: &Self) -> Result<(), String> {
+        for (d, (a, b)) in Self::table().iter().zip(self.to_scalars().into_iter().zip(new.to_scalars())) {
+            if d.tuning == Tuning::Fixed && a != b {
+                return Err(format!("{} is fixed: it cannot change during a run ({a} -> {b})", d.name));
+            }
+        }
+        Ok(())
+    }
+
     /// The value of the parameter `name`, if the set has it.
     fn get(&self, name: &str) -> Option<Scalar> {
         let i = Self::table().iter().position(|d| d.name == name)?;

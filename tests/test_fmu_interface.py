@@ -251,12 +251,65 @@ def test_huge_steps_are_refused_at_once_instead_of_hanging_the_host(plant, ctrl)
     ctrl.expect_error(ctrl.fmu.doStep, 0.0, 1e6, words=("samples", "split the step"))
 
 
-def test_controller_refuses_steps_off_its_sample_grid(ctrl):
+def test_controller_takes_any_step_and_holds_its_outputs_between_samples(controller_fmu):
+    """0.3 ms steps (not a divisor of T_s = 1 ms) from t = 2 s with inputs that change at every
+    communication point: a sample strictly inside a step runs with the inputs set at the step's
+    start, a sample at a communication point with the inputs set there, and the outputs change
+    only at sample instants. Checked bit for bit against stepping on the sample grid with the
+    inputs each sample saw."""
+    a, b = Host(controller_fmu), Host(controller_fmu)
+    names = ("u_u", "u_r", "tension_est", "v_ref")
+
+    def inputs(i):
+        return REST | {"omega_u": 3.0 + i, "omega_r": 8.0 + 0.5 * i, "theta_u": 1.0 + 0.1 * i}
+
+    try:
+        for h in (a, b):
+            h.init(inputs=REST)
+            h.set(**REST)
+            h.fmu.doStep(0.0, 2.0)  # to the ramp's start, on the grid
+        t, seen = 2.0, []
+        for i in range(10):  # points 2.0000, 2.0003, ..., 2.0027, then 2.0030 (floating sums)
+            a.set(**inputs(i))
+            seen.append(a.get(*names))
+            a.fmu.doStep(t, 0.3e-3)
+            t += 0.3e-3
+        a.set(**inputs(10))
+        # samples: 2.000 at point 0, 2.001 inside the step from point 3, 2.002 inside the step
+        # from point 6; point 10 coincides with sample 2.003 (within the tolerance)
+        for k, i in enumerate((0, 3, 6)):
+            b.set(**inputs(i))
+            b.fmu.doStep(2.0 + k * 1e-3, 1e-3)
+        b.set(**inputs(10))
+        assert a.get(*names) == b.get(*names)  # bit for bit
+        # held between samples: points 1-3 show sample 0, points 4-6 sample 1, points 7-9 sample 2
+        for group in ((1, 2, 3), (4, 5, 6), (7, 8, 9)):
+            assert seen[group[0]] == seen[group[1]] == seen[group[2]]
+        assert seen[3] != seen[4] and seen[6] != seen[7]
+    finally:
+        a.close()
+        b.close()
+
+
+def test_controller_step_of_a_floating_point_sliver_ends_on_the_sample(ctrl):
+    """A master that sums its steps reaches 9.999999999999897 and asks for 1.03e-13 s: fmi2OK,
+    and the sample at 10.0 is run exactly once (no extra, none missing)."""
     ctrl.init(inputs=REST)
-    ctrl.expect_error(ctrl.fmu.doStep, 0.0, 1.5e-3, words=("not a whole multiple of sample_period",))
-    ctrl.expect_error(ctrl.fmu.doStep, 0.0, 0.3e-3, words=("sample_period",))
-    ctrl.fmu.doStep(0.0, 2e-3)  # whole multiples are fine, and the instance is unchanged
-    ctrl.fmu.doStep(2e-3, 1e-3)
+    t = 0.0
+    for _ in range(10000):
+        ctrl.fmu.doStep(t, 1e-3)
+        t += 1e-3
+    assert t != 10.0 and abs(t - 10.0) < 1e-9
+    ctrl.fmu.doStep(t, 10.0 - t)
+    ctrl.fmu.doStep(10.0, 1e-3)
+    assert ctrl.get("v_ref")[0] == pytest.approx(3.5)
+
+
+def test_controller_refuses_zero_and_negative_steps(ctrl):
+    ctrl.init(inputs=REST)
+    ctrl.expect_error(ctrl.fmu.doStep, 0.0, 0.0, words=("communicationStepSize",))
+    ctrl.expect_error(ctrl.fmu.doStep, 0.0, -1e-3, words=("communicationStepSize",))
+    ctrl.fmu.doStep(0.0, 0.3e-3)  # any positive step is fine, the instance is unchanged by the refusals
 
 
 def test_status_queries_follow_the_state_machine(plant):
@@ -448,6 +501,21 @@ def test_controller_one_step_of_ten_samples_equals_ten_steps(controller_fmu):
     finally:
         a.close()
         b.close()
+
+
+def test_tunable_parameters_are_set_between_steps_and_validated(ctrl, plant):
+    ctrl.init(inputs=REST)
+    ctrl.fmu.doStep(0.0, 1e-3)
+    ctrl.fmu.setReal([ctrl.vr["K_pt"]], [0.05])  # tunable: accepted in StepComplete
+    assert ctrl.get("K_pt")[0] == 0.05
+    # a filter made unstable (T_s = 1 ms > 2 T_f) is refused and nothing changes
+    ctrl.expect_error(ctrl.fmu.setReal, [ctrl.vr["T_f"], ctrl.vr["K_pt"]], [4e-4, 0.06], words=("T_f", "unstable"))
+    assert ctrl.get("T_f", "K_pt") == [0.015, 0.05]
+    ctrl.expect_error(ctrl.fmu.setReal, [ctrl.vr["sample_period"]], [2e-3], words=('"sample_period"', "fixed"))
+    plant.init()
+    plant.fmu.doStep(0.0, 1e-3)
+    plant.fmu.setReal([plant.vr["b_u"]], [1e-3])
+    plant.expect_error(plant.fmu.setReal, [plant.vr["C_u"]], [1.0], words=("C_su", "C_u"))
 
 
 def test_controller_rejects_bad_parameters_and_inputs(ctrl):

@@ -29,7 +29,7 @@ mod tests;
 pub use observer::{coulomb_sign, observer_gains, PiObserver};
 pub use params::{ControllerParams, Feedback, A_O, B_FRICTION, C_FRICTION, TAU_O, TENSION_REF_DEFAULT, ZETA_O};
 pub use pi::PiController;
-pub use profile::SpeedProfile;
+pub use profile::{RampStart, SpeedProfile};
 pub use radius::RadiusEstimator;
 pub use song::SongEstimator;
 
@@ -72,7 +72,7 @@ impl ControllerInputs {
 }
 
 /// Outputs at a sample instant (held by the caller until the next one).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ControllerOutputs {
     /// Unwind drive voltage \[V\] (positive brakes the web).
     pub u_u: f64,
@@ -119,6 +119,16 @@ pub struct ControllerState {
     pub speed_integral: f64,
     /// Unwind voltage commanded at the previous sample (used by Song's formula) \[V\].
     pub u_u_prev: f64,
+    /// Where the speed ramp starts (time \[s\]; moves when `accel` or `v_final` is retuned).
+    pub ramp_t: f64,
+    /// Speed at the ramp's start \[m/s\].
+    pub ramp_v: f64,
+    /// Tension error of the last processed sample \[N\] (for a bumpless retune).
+    pub tension_error: f64,
+    /// Speed error of the last processed sample \[rad/s\] (for a bumpless retune).
+    pub speed_error: f64,
+    /// Unwind speed of the last processed sample \[rad/s\] (for a bumpless retune).
+    pub omega_u: f64,
 }
 
 /// The controller of Figs. 5 and 6: tension PI on the unwind drive fed by the PI observer, Song's
@@ -136,6 +146,16 @@ pub struct Controller {
     tension_pi: PiController,
     speed_pi: PiController,
     u_u_prev: f64,
+    ramp: RampStart,
+    last: LastSample,
+}
+
+/// What the controller remembers of the last sample it processed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct LastSample {
+    tension_error: f64,
+    speed_error: f64,
+    omega_u: f64,
 }
 
 impl Controller {
@@ -158,6 +178,8 @@ impl Controller {
             tension_pi: PiController::new(params.K_pt, params.K_it, params.u_max),
             speed_pi: PiController::new(params.K_ps, params.K_is, params.u_max),
             u_u_prev: 0.0,
+            ramp: params.speed_profile().start(),
+            last: LastSample::default(),
             params,
         }
     }
@@ -208,6 +230,11 @@ impl Controller {
             tension_integral: self.tension_pi.integral,
             speed_integral: self.speed_pi.integral,
             u_u_prev: self.u_u_prev,
+            ramp_t: self.ramp.t,
+            ramp_v: self.ramp.v,
+            tension_error: self.last.tension_error,
+            speed_error: self.last.speed_error,
+            omega_u: self.last.omega_u,
         }
     }
 
@@ -225,6 +252,10 @@ impl Controller {
             ("tension_integral", state.tension_integral, u_max),
             ("speed_integral", state.speed_integral, u_max),
             ("u_u_prev", state.u_u_prev, u_max),
+            ("ramp_t", state.ramp_t, f64::INFINITY),
+            ("tension_error", state.tension_error, f64::INFINITY),
+            ("speed_error", state.speed_error, f64::INFINITY),
+            ("omega_u", state.omega_u, f64::INFINITY),
         ];
         for (name, x, limit) in fields {
             if !x.is_finite() {
@@ -233,6 +264,13 @@ impl Controller {
             if x.abs() > limit {
                 return Err(format!("controller state {name} = {x} V is beyond u_max = {u_max} V"));
             }
+        }
+        let v_max = state.ramp_v.max(params.v_final);
+        if !(state.ramp_v.is_finite() && (0.0..=v_max).contains(&state.ramp_v)) || state.ramp_t < params.t_hold {
+            return Err(format!(
+                "controller state ramp start ({} s, {} m/s) is not one the speed profile can have (t >= t_hold = {} s, v >= 0)",
+                state.ramp_t, state.ramp_v, params.t_hold
+            ));
         }
         let mut c = Controller::assemble(params);
         c.set_state(state);
@@ -248,6 +286,43 @@ impl Controller {
         self.tension_pi.integral = s.tension_integral;
         self.speed_pi.integral = s.speed_integral;
         self.u_u_prev = s.u_u_prev;
+        self.ramp = RampStart { t: s.ramp_t, v: s.ramp_v };
+        self.last = LastSample { tension_error: s.tension_error, speed_error: s.speed_error, omega_u: s.omega_u };
+    }
+
+    /// Takes new tunable parameters (the rows marked `Tunable` in the table) during a run, at
+    /// time `t` since the start of the experiment, without a bump:
+    ///
+    /// * the state is kept (no integrator is reset);
+    /// * a new `K_p` of a PI law moves its integral by `(K_p,old − K_p,new) e`, with `e` the error
+    ///   of the last sample, so the output at that error is unchanged; the integrals are kept
+    ///   within a new `u_max`;
+    /// * a new observer gain `K_po` moves `z` and a new `T_f` moves `x_f` likewise, so `T̂` and
+    ///   `α_f` at the last sample's speed are unchanged;
+    /// * a new `accel` or `v_final` continues the speed ramp from where it has got to.
+    ///
+    /// Refused (nothing changes) if a fixed parameter differs or the new set is invalid.
+    pub fn retune(&mut self, params: ControllerParams, t: f64) -> Result<(), String> {
+        use crate::params::ParamSet;
+        self.params.check_only_tunables_differ(&params)?;
+        params.validate()?;
+        let before = self.clone();
+        let state = self.state();
+        *self = Controller::assemble(params);
+        self.set_state(&state);
+        let (o, n) = (&before.params, &self.params);
+        let last = self.last;
+        self.tension_pi.integral += (o.K_pt - n.K_pt) * last.tension_error;
+        self.speed_pi.integral += (o.K_ps - n.K_ps) * last.speed_error;
+        for pi in [&mut self.tension_pi, &mut self.speed_pi] {
+            pi.integral = pi.integral.clamp(-n.u_max, n.u_max);
+        }
+        self.u_u_prev = self.u_u_prev.clamp(-n.u_max, n.u_max);
+        let e_obs = last.omega_u - before.observer.omega_hat;
+        self.observer.z += (o.K_po - n.K_po) * e_obs;
+        self.observer.x_f = last.omega_u - (last.omega_u - before.observer.x_f) * n.T_f / o.T_f;
+        self.ramp = self.profile.restart(&before.profile, before.ramp, t);
+        Ok(())
     }
 
     /// Replace the parameters (validated; on error nothing changes) and restart at the static
@@ -287,9 +362,12 @@ impl Controller {
         self.u_u_prev = u_u0;
         self.tension_pi.integral = 0.0;
         self.speed_pi.integral = 0.0;
+        self.ramp = self.profile.start();
         let ev = self.evaluate(0, inputs);
         self.tension_pi.set_bumpless(u_u0, ev.tension_error);
         self.speed_pi.set_bumpless(u_r0, ev.speed_error);
+        self.last =
+            LastSample { tension_error: ev.tension_error, speed_error: ev.speed_error, omega_u: inputs.omega_u };
     }
 
     fn evaluate(&self, k: u64, inputs: &ControllerInputs) -> Evaluation {
@@ -308,7 +386,7 @@ impl Controller {
             Feedback::LoadCell => (t_obs, inputs.tension_meas),
         };
         let tension_error = inputs.tension_ref - t_fb;
-        let v_ref = self.profile.velocity(t);
+        let v_ref = self.profile.velocity_from(self.ramp, t);
         let speed_error = v_ref / R_r - inputs.omega_r;
         Evaluation {
             out: ControllerOutputs {
@@ -333,8 +411,9 @@ impl Controller {
 
     /// Advance the state from sample k to k+1 with the inputs sampled at k: PI integrators with
     /// the errors at k, both observers with `ω_u[k]` and the commanded (saturated) `u_u[k]`, Song's
-    /// remembered voltage set to `u_u[k]`.
-    pub fn sample(&mut self, k: u64, inputs: &ControllerInputs) {
+    /// remembered voltage set to `u_u[k]`. Returns the outputs at sample k (those of
+    /// [`Controller::outputs`]), which a sampled-data host holds until sample k+1.
+    pub fn sample(&mut self, k: u64, inputs: &ControllerInputs) -> ControllerOutputs {
         let ev = self.evaluate(k, inputs);
         let T_s = self.params.sample_period;
         self.tension_pi.update(T_s, ev.tension_error);
@@ -342,5 +421,8 @@ impl Controller {
         self.observer.step(T_s, inputs.omega_u, ev.out.u_u, ev.out.J_u_est);
         self.song.step(T_s, inputs.omega_u);
         self.u_u_prev = ev.out.u_u;
+        self.last =
+            LastSample { tension_error: ev.tension_error, speed_error: ev.speed_error, omega_u: inputs.omega_u };
+        ev.out
     }
 }

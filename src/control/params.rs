@@ -78,18 +78,18 @@ param_table! {
     pub struct ControllerParams {
         feedback: Feedback = Feedback::PiObserver, "", Range(1.0, 3.0), Fixed, "Tension feedback: 1 PI observer (Figs. 2-4), 2 Song's formula, 3 load cell (Fig. 5)";
         inertia_compensation: bool = true, "", Any, Fixed, "gamma of the PI observer: add the filtered inertia torque to the estimate";
-        b_hat: f64 = B_FRICTION, "N.m.s/rad", NonNegative, Fixed, "Bearing friction coefficient used by the observer";
-        C_hat: f64 = C_FRICTION, "N.m", NonNegative, Fixed, "Coulomb friction torque used by the observer";
+        b_hat: f64 = B_FRICTION, "N.m.s/rad", NonNegative, Tunable, "Bearing friction coefficient used by the observer";
+        C_hat: f64 = C_FRICTION, "N.m", NonNegative, Tunable, "Coulomb friction torque used by the observer";
         sample_period: f64 = 1e-3, "s", Positive, Fixed, "Controller sample time T_s";
-        K_pt: f64 = 0.04413, "V/N", NonNegative, Fixed, "Tension PI proportional gain";
-        K_it: f64 = 0.5019, "V/(N.s)", NonNegative, Fixed, "Tension PI integral gain";
-        K_ps: f64 = 0.3686, "V.s/rad", NonNegative, Fixed, "Speed PI proportional gain";
-        K_is: f64 = 2.580, "V/rad", NonNegative, Fixed, "Speed PI integral gain";
-        K_po: f64 = 2.0 * JU0 / TAU_O, "N.m.s/rad", Positive, Fixed, "Observer proportional gain (2 J/tau_o)";
-        K_io: f64 = JU0 / (TAU_O * TAU_O), "N.m/rad", Positive, Fixed, "Observer integral gain (J/(zeta tau_o)^2)";
-        T_f: f64 = TAU_O / A_O, "s", Positive, Fixed, "Filtered inertia block time constant (tau_o/a)";
-        omega_f: f64 = 66.7, "rad/s", Positive, Fixed, "Song's filter natural frequency";
-        zeta_f: f64 = 1.0, "1", Positive, Fixed, "Song's filter damping ratio";
+        K_pt: f64 = 0.04413, "V/N", NonNegative, Tunable, "Tension PI proportional gain";
+        K_it: f64 = 0.5019, "V/(N.s)", NonNegative, Tunable, "Tension PI integral gain";
+        K_ps: f64 = 0.3686, "V.s/rad", NonNegative, Tunable, "Speed PI proportional gain";
+        K_is: f64 = 2.580, "V/rad", NonNegative, Tunable, "Speed PI integral gain";
+        K_po: f64 = 2.0 * JU0 / TAU_O, "N.m.s/rad", Positive, Tunable, "Observer proportional gain (2 J/tau_o)";
+        K_io: f64 = JU0 / (TAU_O * TAU_O), "N.m/rad", Positive, Tunable, "Observer integral gain (J/(zeta tau_o)^2)";
+        T_f: f64 = TAU_O / A_O, "s", Positive, Tunable, "Filtered inertia block time constant (tau_o/a)";
+        omega_f: f64 = 66.7, "rad/s", Positive, Tunable, "Song's filter natural frequency";
+        zeta_f: f64 = 1.0, "1", Positive, Tunable, "Song's filter damping ratio";
         R_u0: f64 = RU0, "m", Positive, Fixed, "Controller's initial unwind radius";
         R_r0: f64 = RCORE, "m", Positive, Fixed, "Controller's initial rewind radius";
         h: f64 = H0, "m", NonNegative, Fixed, "Controller's web thickness";
@@ -99,10 +99,10 @@ param_table! {
         w: f64 = W0, "m", NonNegative, Fixed, "Controller's web width";
         K_u: f64 = 0.01 * G0, "N.m/V", Positive, Fixed, "Controller's unwind torque constant";
         K_r: f64 = 0.01 * G0, "N.m/V", Positive, Fixed, "Controller's rewind torque constant";
-        u_max: f64 = 10.0, "V", Positive, Fixed, "Drive voltage limit (both drives, anti-windup)";
+        u_max: f64 = 10.0, "V", Positive, Tunable, "Drive voltage limit (both drives, anti-windup)";
         t_hold: f64 = 2.0, "s", NonNegative, Fixed, "Speed profile: time at rest before the ramp";
-        accel: f64 = 0.7, "m/s2", NonNegative, Fixed, "Speed profile: surface acceleration of the ramp";
-        v_final: f64 = 3.5, "m/s", NonNegative, Fixed, "Speed profile: final surface speed";
+        accel: f64 = 0.7, "m/s2", NonNegative, Tunable, "Speed profile: surface acceleration of the ramp";
+        v_final: f64 = 3.5, "m/s", NonNegative, Tunable, "Speed profile: final surface speed";
     }
 }
 

@@ -799,3 +799,70 @@ fn closed_loop_reproduces_reference_table() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// retuning during a run
+// ---------------------------------------------------------------------------------------------
+
+/// A controller after 3 s of a ramp-like run, and the inputs of its next sample.
+fn running() -> (Controller, ControllerInputs) {
+    let mut c = Controller::new(ControllerParams::default()).unwrap();
+    let inp = rest_inputs(T_REF);
+    c.initialize(&inp);
+    for k in 0..3000u64 {
+        let t = k as f64 * 1e-3;
+        let w = if t > 2.0 { 20.0 * (t - 2.0) } else { 0.0 };
+        c.sample(k, &ControllerInputs { omega_u: w, omega_r: 2.8 * w, theta_u: 10.0 * w * w / 40.0, ..inp });
+    }
+    let next = ControllerInputs { omega_u: 20.0, omega_r: 56.0, ..inp };
+    (c, next)
+}
+
+#[test]
+fn retuned_gains_take_effect_without_a_bump() {
+    let (c, next) = running();
+    let last = c.state();
+    let mut tuned = c.clone();
+    let p = ControllerParams { K_pt: 2.0 * c.params().K_pt, K_ps: 0.5 * c.params().K_ps, ..c.params().clone() };
+    tuned.retune(p.clone(), 3.0).unwrap();
+    // the integrals absorb the proportional change at the last sample's error
+    let s = tuned.state();
+    assert_eq!(s.tension_integral, last.tension_integral - c.params().K_pt * last.tension_error);
+    assert_eq!(s.z, last.z);
+    // so the output at the last sample's error is unchanged
+    let u_old = c.tension_pi().output(last.tension_error);
+    let u_new = tuned.tension_pi().output(last.tension_error);
+    assert!((u_old - u_new).abs() < 1e-12, "{u_old} vs {u_new}");
+    // and at the next sample the outputs differ only by the new gain times the error's change
+    let (a, b) = (c.outputs(3000, &next), tuned.outputs(3000, &next));
+    let e_next = next.tension_ref - a.tension_est; // same estimator state in both
+    assert_eq!(a.tension_est, b.tension_est);
+    let expect = c.params().K_pt * (e_next - last.tension_error);
+    assert!((b.u_u - a.u_u - expect).abs() < 1e-9, "{} vs {}", b.u_u - a.u_u, expect);
+}
+
+#[test]
+fn retuning_refuses_fixed_and_invalid_parameters_and_changes_nothing() {
+    let (mut c, _) = running();
+    let before = c.clone();
+    let fixed = ControllerParams { sample_period: 2e-3, ..c.params().clone() };
+    assert!(c.retune(fixed, 3.0).unwrap_err().contains("sample_period is fixed"));
+    let fixed = ControllerParams { feedback: Feedback::LoadCell, ..c.params().clone() };
+    assert!(c.retune(fixed, 3.0).unwrap_err().contains("feedback is fixed"));
+    // a filter made unstable: T_s = 1 ms > 2 T_f
+    let unstable = ControllerParams { T_f: 4e-4, ..c.params().clone() };
+    assert!(c.retune(unstable, 3.0).unwrap_err().contains("unstable"));
+    assert_eq!(c, before);
+}
+
+#[test]
+fn a_retuned_speed_profile_continues_its_ramp() {
+    let (mut c, next) = running();
+    let v_before = c.outputs(3000, &next).v_ref;
+    let p = ControllerParams { accel: 0.35, ..c.params().clone() };
+    c.retune(p, 3.0).unwrap();
+    assert_eq!(c.outputs(3000, &next).v_ref, v_before, "no jump at the change");
+    let s = c.state();
+    assert_eq!((s.ramp_t, s.ramp_v), (3.0, v_before));
+    assert!((c.outputs(5000, &next).v_ref - (v_before + 0.35 * 2.0)).abs() < 1e-12);
+}

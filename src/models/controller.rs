@@ -1,17 +1,25 @@
 //! TensionController: the digital controller of [`crate::control`] bound to the FMI export
-//! layer, with the timing semantics of docs/interface.md "Coupling and timing":
+//! layer. It is a sampled-data controller in a continuous-time world, and takes any
+//! communication step `h > 0` (docs/interface.md "Timing"):
 //!
-//! * sample instants are `t_k = t_start + k T_s`;
-//! * at a communication point that is a sample instant, the outputs are computed from the
-//!   state and the inputs set at that point (direct feedthrough, declared in ModelStructure);
-//!   every communication point is a sample instant, since steps off the grid are refused;
-//! * `fmi2DoStep(t, h)` processes every sample instant in `[t, t + h)` with the inputs held,
-//!   so one step of `n T_s` equals `n` steps of `T_s` bit for bit; a step that does not start
-//!   and end on sample instants is refused with `fmi2Error` (the instance stays usable).
+//! * sample instants are `t_k = t_start + k T_s`; a communication point within
+//!   `SAMPLE_RTOL · T_s` of a sample instant *coincides* with it (so a master's rounded sums of
+//!   steps, 9.999999999999897 for 10.0, neither add nor lose a sample);
+//! * at a communication point that coincides with sample k (not yet processed), the outputs are
+//!   computed from the state and the inputs set at that point (direct feedthrough, declared in
+//!   ModelStructure); `fmi2DoStep` then runs sample k with those inputs;
+//! * a sample instant strictly inside a step `(t, t + h)` runs during the step with the inputs
+//!   the master set at `t` (zero-order hold of the inputs);
+//! * between samples the outputs are those of the last sample (zero-order hold): they change
+//!   only at sample instants.
 //!
-//! The speed profile's time is the time since the start of the experiment.
+//! With steps that are multiples of `T_s` every communication point is a sample instant and the
+//! result equals stepping by `T_s` bit for bit. The speed profile's time is the time since the
+//! start of the experiment.
 
-use crate::control::{Controller, ControllerInputs, ControllerParams, ControllerState, TENSION_REF_DEFAULT};
+use crate::control::{
+    Controller, ControllerInputs, ControllerOutputs, ControllerParams, ControllerState, TENSION_REF_DEFAULT,
+};
 use crate::fmi2::{self, concat, param_rows, Model, ModelError, ModelInfo, Values, VarDef, Variability};
 use crate::params::ParamSet;
 use crate::var_table;
@@ -99,8 +107,11 @@ const MAX_SAMPLE_INDEX: u64 = 1 << 52;
 pub struct TensionController {
     ctrl: Controller,
     start_time: f64,
-    /// The next sample instant not yet processed (the one at the current communication point).
+    /// The next sample instant not yet processed: the first `k` with `t_k` at or after the
+    /// current time (within the tolerance).
     next_k: u64,
+    /// The outputs of sample `next_k - 1`, shown while the time is between samples.
+    held: ControllerOutputs,
 }
 
 /// What a serialized TensionController state holds beyond its variables.
@@ -108,11 +119,27 @@ pub struct TensionController {
 pub struct TensionControllerState {
     ctrl: ControllerState,
     next_k: u64,
+    held: ControllerOutputs,
 }
 
 impl TensionController {
+    fn ts(&self) -> f64 {
+        self.ctrl.params().sample_period
+    }
+
     fn t_of(&self, k: u64) -> f64 {
-        self.start_time + k as f64 * self.ctrl.params().sample_period
+        self.start_time + k as f64 * self.ts()
+    }
+
+    /// Whether the communication point `t` is the sample instant `next_k`.
+    fn at_sample(&self, t: f64) -> bool {
+        (t - self.t_of(self.next_k)).abs() <= SAMPLE_RTOL * self.ts()
+    }
+
+    /// Number of samples a step from `t` by `h` processes: those with `t_k < t + h − tol`.
+    fn samples_in(&self, t: f64, h: f64) -> f64 {
+        let end = t + h - SAMPLE_RTOL * self.ts();
+        (((end - self.start_time) / self.ts()).ceil() - self.next_k as f64).max(0.0)
     }
 }
 
@@ -130,13 +157,15 @@ impl Model for TensionController {
 
     fn setup(values: &Values, start_time: f64) -> Result<Self, ModelError> {
         let mut ctrl = Controller::new(params_from(values)?)?;
-        ctrl.initialize(&inputs_from(values));
-        Ok(TensionController { ctrl, start_time, next_k: 0 })
+        let inputs = inputs_from(values);
+        ctrl.initialize(&inputs);
+        let held = ctrl.outputs(0, &inputs);
+        Ok(TensionController { ctrl, start_time, next_k: 0, held })
     }
 
-    /// `check_step` keeps every communication point on a sample instant, the one of `next_k`.
-    fn outputs(&self, v: &mut Values, _time: f64) -> Result<(), ModelError> {
-        let o = self.ctrl.outputs(self.next_k, &inputs_from(v));
+    /// At a sample instant: from the state and the current inputs; between samples: held.
+    fn outputs(&self, v: &mut Values, time: f64) -> Result<(), ModelError> {
+        let o = if self.at_sample(time) { self.ctrl.outputs(self.next_k, &inputs_from(v)) } else { self.held };
         for (h, x) in [
             (V::u_u, o.u_u),
             (V::u_r, o.u_r),
@@ -151,22 +180,13 @@ impl Model for TensionController {
         Ok(())
     }
 
-    /// A step must start and end on sample instants (steps are multiples of `sample_period`)
-    /// and cover at most [`MAX_SAMPLES_PER_CALL`] samples.
+    /// A step may cover at most [`MAX_SAMPLES_PER_CALL`] samples.
     fn check_step(&self, _v: &Values, t: f64, h: f64) -> Result<(), ModelError> {
-        let ts = self.ctrl.params().sample_period;
-        let n = (h / ts).round();
-        let on_grid = |x: f64, k: f64| (x - (self.start_time + k * ts)).abs() <= SAMPLE_RTOL * ts;
-        let k0 = self.next_k as f64;
-        if !on_grid(t, k0) || n < 1.0 || !on_grid(t + h, k0 + n) {
+        let n = self.samples_in(t, h);
+        if n > MAX_SAMPLES_PER_CALL as f64 || self.next_k as f64 + n > MAX_SAMPLE_INDEX as f64 {
             return Err(ModelError::error(format!(
-                "communicationStepSize = {h} s is not a whole multiple of sample_period = {ts} s \
-                 (steps must start and end on the controller's sample instants)"
-            )));
-        }
-        if n > MAX_SAMPLES_PER_CALL as f64 || self.next_k + n as u64 > MAX_SAMPLE_INDEX {
-            return Err(ModelError::error(format!(
-                "a step of {h} s is {n:.3e} samples of {ts} s; at most {MAX_SAMPLES_PER_CALL:.0e} per call, so split the step"
+                "a step of {h} s is {n:.3e} samples of {} s; at most {MAX_SAMPLES_PER_CALL:.0e} per call, so split the step",
+                self.ts()
             )));
         }
         Ok(())
@@ -174,33 +194,61 @@ impl Model for TensionController {
 
     fn do_step(&mut self, v: &Values, t: f64, h: f64, _events: &mut Vec<String>) -> Result<(), ModelError> {
         let inputs = inputs_from(v);
-        let ts = self.ctrl.params().sample_period;
-        let end = t + h - SAMPLE_RTOL * ts;
+        let end = t + h - SAMPLE_RTOL * self.ts();
         // bounded by check_step: at most MAX_SAMPLES_PER_CALL iterations
         while self.t_of(self.next_k) < end {
             let k = self.next_k;
-            self.ctrl.sample(k, &inputs);
+            self.held = self.ctrl.sample(k, &inputs);
             self.next_k += 1;
         }
         Ok(())
     }
 
     fn state(&self) -> TensionControllerState {
-        TensionControllerState { ctrl: self.ctrl.state(), next_k: self.next_k }
+        TensionControllerState { ctrl: self.ctrl.state(), next_k: self.next_k, held: self.held }
     }
 
     fn restore(values: &Values, start_time: f64, time: f64, state: TensionControllerState) -> Result<Self, ModelError> {
         let ctrl = Controller::from_state(params_from(values)?, &state.ctrl)?;
-        let ts = ctrl.params().sample_period;
-        let k = ((time - start_time) / ts).round();
-        if !(0.0..=MAX_SAMPLE_INDEX as f64).contains(&k) || state.next_k as f64 != k {
+        let m = TensionController { ctrl, start_time, next_k: state.next_k, held: state.held };
+        let tol = SAMPLE_RTOL * m.ts();
+        let k = state.next_k;
+        if k > MAX_SAMPLE_INDEX || m.t_of(k) < time - tol || (k > 0 && m.t_of(k - 1) >= time - tol) {
             return Err(ModelError::error(format!(
-                "the controller's next sample index {} does not belong to t = {time} s (sample {k} of {ts} s since {start_time} s)",
-                state.next_k
+                "the controller's next sample index {k} does not belong to t = {time} s (samples of {} s since {start_time} s)",
+                m.ts()
             )));
         }
-        Ok(TensionController { ctrl, start_time, next_k: state.next_k })
+        check_held(m.ctrl.params(), &m.held)?;
+        Ok(m)
     }
+
+    /// Tunable parameters changed between steps: effective from the next sample, no bump.
+    fn retune(&mut self, values: &Values) -> Result<(), ModelError> {
+        let t = self.t_of(self.next_k) - self.start_time;
+        self.ctrl.retune(params_from(values)?, t)?;
+        Ok(())
+    }
+}
+
+/// Held outputs of a restored state must be outputs the controller could have produced.
+fn check_held(p: &ControllerParams, o: &ControllerOutputs) -> Result<(), String> {
+    let radius = p.radius_estimator();
+    let checks = [
+        ("u_u", o.u_u, -p.u_max, p.u_max),
+        ("u_r", o.u_r, -p.u_max, p.u_max),
+        ("tension_est", o.tension_est, f64::NEG_INFINITY, f64::INFINITY),
+        ("R_u_est", o.R_u_est, p.R_core, p.R_u0),
+        ("R_r_est", o.R_r_est, p.R_r0.min(p.R_core), f64::INFINITY),
+        ("v_ref", o.v_ref, 0.0, f64::INFINITY),
+        ("J_u_est", o.J_u_est, radius.min_inertia(), radius.max_inertia()),
+    ];
+    for (name, x, lo, hi) in checks {
+        if !x.is_finite() || x < lo || x > hi {
+            return Err(format!("the held output {name} = {x} is outside [{lo}, {hi}]"));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -140,6 +140,13 @@ impl Model for WebPlant {
         Ok(())
     }
 
+    /// Tunable parameters (friction, torque constants, eccentricity) changed between steps:
+    /// in effect from the next instant, the state kept.
+    fn retune(&mut self, values: &Values) -> Result<(), ModelError> {
+        self.plant.set_params(params_from(values)?)?;
+        Ok(())
+    }
+
     fn state(&self) -> WebPlantState {
         WebPlantState { plant: self.plant.state, noise: self.noise.clone() }
     }

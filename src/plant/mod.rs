@@ -66,9 +66,12 @@ impl Plant {
         &self.params
     }
 
-    /// Replaces the parameters (validated first; on error nothing changes), keeping the
-    /// state: a friction change or a weakened motor in a running line.
+    /// Replaces the parameters during a run (on error nothing changes), keeping the state: a
+    /// friction change or a weakened motor in a running line. Only the table's tunable
+    /// parameters may differ; the new set is validated like at the start.
     pub fn set_params(&mut self, params: PlantParams) -> Result<(), String> {
+        use crate::params::ParamSet;
+        self.params.check_only_tunables_differ(&params)?;
         params.validate()?;
         self.params = params;
         Ok(())
