@@ -150,6 +150,33 @@ fn ulp(t: f64) -> f64 {
     }
 }
 
+/// A serialized FMU state: magic, GUID length (u32 LE), GUID, payload length (u64 LE), CRC-32 of
+/// the payload (u32 LE), payload (postcard).
+pub(crate) fn frame_state(guid: &str, payload: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(payload.len() + 64);
+    out.extend_from_slice(STATE_MAGIC);
+    out.extend_from_slice(&(guid.len() as u32).to_le_bytes());
+    out.extend_from_slice(guid.as_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&crc32fast::hash(payload).to_le_bytes());
+    out.extend_from_slice(payload);
+    out
+}
+
+/// A serialized state of `M` with any content but a valid frame (tests of hostile states).
+#[cfg(test)]
+pub(crate) fn craft_state<M: Model>(
+    phase: Phase,
+    time: f64,
+    start_time: f64,
+    values: Values,
+    model: Option<M::State>,
+) -> Vec<u8> {
+    let ser = Serialized::<M> { phase, time, start_time, stop_time: None, values, model };
+    let guid = modeldesc::guid(M::info(), M::variables()).expect("a valid table");
+    frame_state(&guid, &postcard::to_stdvec(&ser).expect("encodable"))
+}
+
 /// One instance of model `M`. `#[repr(C)]` with the magic first, so the ABI can check a
 /// handle by reading one `u64` before it uses the rest.
 #[repr(C)]
@@ -647,14 +674,7 @@ impl<M: Model> Instance<M> {
             model: s.model.as_ref().map(|m| m.state()),
         };
         let payload = postcard::to_stdvec(&ser).map_err(|e| format!("cannot encode the state: {e}"))?;
-        let mut out = Vec::with_capacity(payload.len() + 64);
-        out.extend_from_slice(STATE_MAGIC);
-        out.extend_from_slice(&(self.guid.len() as u32).to_le_bytes());
-        out.extend_from_slice(self.guid.as_bytes());
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
-        out.extend_from_slice(&payload);
-        Ok(out)
+        Ok(frame_state(&self.guid, &payload))
     }
 
     fn decode(&self, buf: &[u8]) -> Result<InstanceData<M>, String> {

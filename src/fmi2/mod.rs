@@ -14,8 +14,12 @@ mod instance;
 pub mod modeldesc;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+pub(crate) mod testutil;
 mod vars;
 
+#[cfg(test)]
+pub(crate) use instance::craft_state;
 pub use instance::Phase;
 pub use modeldesc::ModelInfo;
 pub use vars::{

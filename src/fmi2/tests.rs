@@ -2,10 +2,9 @@
 //! either allowed or refused with `fmi2Error` and a message naming the function and the state.
 
 use super::abi;
+use super::testutil::{my_log, TestHost, ERROR, OK};
 use super::{instance_magic, Model, ModelError, ModelInfo, Values, VarDef, Variability};
 use fmi_sys::fmi2 as sys;
-use std::ffi::CString;
-use std::sync::Mutex;
 
 crate::var_table! {
     /// Handles of the toy model.
@@ -61,28 +60,6 @@ impl Model for Toy {
     }
 }
 
-/// Log lines per thread (tests run in parallel; each reads its own).
-static LOG: Mutex<Vec<(std::thread::ThreadId, String)>> = Mutex::new(Vec::new());
-struct Capture;
-impl log::Log for Capture {
-    fn enabled(&self, _: &log::Metadata) -> bool {
-        true
-    }
-    fn log(&self, r: &log::Record) {
-        LOG.lock().unwrap().push((std::thread::current().id(), format!("{}", r.args())));
-    }
-    fn flush(&self) {}
-}
-static CAPTURE: Capture = Capture;
-
-fn my_log() -> Vec<String> {
-    let me = std::thread::current().id();
-    LOG.lock().unwrap().iter().filter(|(t, _)| *t == me).map(|(_, m)| m.clone()).collect()
-}
-
-const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
-const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
-
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum State {
     Instantiated,
@@ -102,77 +79,50 @@ const STATES: [State; 6] = [
     State::Fatal,
 ];
 
-struct Host {
-    c: sys::fmi2Component,
-    _cb: Box<sys::fmi2CallbackFunctions>,
+/// A toy instance in a given state of the state machine.
+struct Host(TestHost<Toy>);
+
+impl std::ops::Deref for Host {
+    type Target = TestHost<Toy>;
+    fn deref(&self) -> &TestHost<Toy> {
+        &self.0
+    }
 }
 
 impl Host {
     /// A toy instance brought into `state` through the calls a master makes.
     fn new(state: State) -> Host {
-        let _ = log::set_logger(&CAPTURE);
-        log::set_max_level(log::LevelFilter::Trace);
-        let cb = Box::new(sys::fmi2CallbackFunctions {
-            logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        });
-        let name = CString::new("toy").unwrap();
-        let guid = CString::new(super::modeldesc::guid(&INFO, &VARS).unwrap()).unwrap();
-        // SAFETY: valid strings and callbacks that outlive the instance.
-        let c = unsafe {
-            abi::instantiate::<Toy>(
-                name.as_ptr(),
-                sys::fmi2Type_fmi2CoSimulation,
-                guid.as_ptr(),
-                std::ptr::null(),
-                &*cb,
-                0,
-                0,
-            )
-        };
-        assert!(!c.is_null());
-        let h = Host { c, _cb: cb };
-        // SAFETY: `c` is a live toy instance; the calls follow FMI 2.0.
-        unsafe {
-            if state == State::Instantiated {
-                return h;
+        if state == State::Instantiated {
+            return Host(TestHost::new());
+        }
+        if state == State::InitializationMode {
+            let h = TestHost::<Toy>::new();
+            // SAFETY: a live toy instance; FMI 2.0 calling sequence.
+            unsafe {
+                assert_eq!(abi::setup_experiment::<Toy>(h.c, 0, 0.0, 0.0, 0, 0.0), OK);
+                assert_eq!(abi::enter_initialization_mode::<Toy>(h.c), OK);
             }
-            assert_eq!(abi::setup_experiment::<Toy>(c, 0, 0.0, 0.0, 0, 0.0), OK);
-            assert_eq!(abi::enter_initialization_mode::<Toy>(c), OK);
-            if state == State::InitializationMode {
-                return h;
+            return Host(h);
+        }
+        let h = Host(TestHost::initialized());
+        match state {
+            // SAFETY: a live toy instance.
+            State::Terminated => assert_eq!(unsafe { abi::terminate::<Toy>(h.c) }, OK),
+            State::Error => {
+                h.set_x(-1.0);
+                assert_eq!(h.do_step(0.0, 0.1), ERROR);
             }
-            assert_eq!(abi::exit_initialization_mode::<Toy>(c), OK);
-            match state {
-                State::Terminated => assert_eq!(abi::terminate::<Toy>(c), OK),
-                State::Error => {
-                    h.set_x(-1.0);
-                    assert_eq!(abi::do_step::<Toy>(c, 0.0, 0.1, 1), ERROR);
-                }
-                State::Fatal => {
-                    h.set_x(2.0);
-                    assert_eq!(abi::do_step::<Toy>(c, 0.0, 0.1, 1), sys::fmi2Status_fmi2Fatal);
-                }
-                _ => {}
+            State::Fatal => {
+                h.set_x(2.0);
+                assert_eq!(h.do_step(0.0, 0.1), sys::fmi2Status_fmi2Fatal);
             }
+            _ => {}
         }
         h
     }
 
     fn set_x(&self, x: f64) -> sys::fmi2Status {
-        let vr = [V::x.vr() as u32];
-        // SAFETY: arrays of one element.
-        unsafe { abi::set_real::<Toy>(self.c, vr.as_ptr(), 1, [x].as_ptr()) }
-    }
-}
-
-impl Drop for Host {
-    fn drop(&mut self) {
-        // SAFETY: `c` is a live toy instance, freed once.
-        unsafe { abi::free_instance::<Toy>(self.c) }
+        self.set_real(&["x"], &[x])
     }
 }
 

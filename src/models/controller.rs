@@ -254,9 +254,84 @@ fn check_held(p: &ControllerParams, o: &ControllerOutputs) -> Result<(), String>
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmi2::testutil::{my_log, TestHost, ERROR, OK};
+    use crate::fmi2::{craft_state, Phase};
 
     #[test]
     fn table_starts_are_the_controller_defaults() {
         assert_eq!(params_from(&Values::from_table(&VARS)).unwrap(), ControllerParams::default());
+    }
+
+    /// A real controller state after `n` samples of rest inputs, as its model holds it.
+    fn real_state(n: u64) -> (Values, TensionControllerState) {
+        let values = Values::from_table(&VARS);
+        let mut m = TensionController::setup(&values, 0.0).unwrap();
+        m.do_step(&values, 0.0, n as f64 * 1e-3, &mut Vec::new()).unwrap();
+        (values, m.state())
+    }
+
+    fn refused(time: f64, values: Values, state: TensionControllerState, words: &str) {
+        let host = TestHost::<TensionController>::initialized();
+        let before = my_log().len();
+        let buf = craft_state::<TensionController>(Phase::StepComplete, time, 0.0, values, Some(state));
+        assert_eq!(host.restore(&buf), ERROR);
+        let log = my_log()[before..].join("\n");
+        assert!(log.contains(words), "expected {words:?} in {log}");
+        // the instance is unchanged and usable
+        assert_eq!(host.do_step(0.0, 1e-3), OK);
+    }
+
+    /// Finding 1 of issue 14: time 2^54 and next_k 2^64 - 5 with a valid checksum hung doStep.
+    #[test]
+    fn a_sample_counter_that_does_not_belong_to_the_time_is_refused() {
+        let (values, mut st) = real_state(10);
+        st.next_k = u64::MAX - 4;
+        refused(2f64.powi(54), values.clone(), st.clone(), "next sample index");
+        st.next_k = 11; // one ahead of t = 10 ms
+        refused(0.01, values, st, "next sample index");
+    }
+
+    /// Finding 2: a NaN or negative u_max inside the payload made doStep panic in clamp. The
+    /// limits are no longer in the payload (rebuilt from the validated parameters); what is, is
+    /// checked against them.
+    #[test]
+    fn integrals_beyond_the_validated_limit_are_refused() {
+        let (values, mut st) = real_state(10);
+        st.ctrl.tension_integral = 10.5;
+        refused(0.01, values.clone(), st.clone(), "tension_integral");
+        st.ctrl.tension_integral = f64::NAN;
+        refused(0.01, values, st, "tension_integral = NaN");
+    }
+
+    /// Finding 3: NaN internals were accepted and gave NaN outputs with fmi2OK.
+    #[test]
+    fn non_finite_internals_and_impossible_held_outputs_are_refused() {
+        let (values, st) = real_state(10);
+        let mut bad = st.clone();
+        bad.ctrl.z = f64::NAN;
+        refused(0.01, values.clone(), bad, "z = NaN");
+        let mut bad = st.clone();
+        bad.held.R_u_est = 1.0;
+        refused(0.0105, values.clone(), TensionControllerState { next_k: 11, ..bad }, "R_u_est");
+        // a tampered parameter among the variables: NaN is refused by its bound check
+        let mut v = values;
+        let i = VARS.iter().position(|d| d.name == "u_max").unwrap();
+        v.put(i, crate::fmi2::Value::Real(f64::NAN));
+        refused(0.01, v, st, "u_max");
+    }
+
+    #[test]
+    fn a_real_state_restores() {
+        let (values, st) = real_state(10);
+        let host = TestHost::<TensionController>::initialized();
+        let buf = craft_state::<TensionController>(Phase::StepComplete, 0.01, 0.0, values, Some(st));
+        assert_eq!(host.restore(&buf), OK);
+        // and what it serializes restores into another instance, bit for bit
+        let other = TestHost::<TensionController>::initialized();
+        assert_eq!(other.restore(&host.serialize()), OK);
+        for h in [&host, &other] {
+            assert_eq!(h.do_step(0.01, 0.5e-3), OK);
+        }
+        assert_eq!(host.get_real(&["u_u", "u_r", "tension_est"]), other.get_real(&["u_u", "u_r", "tension_est"]));
     }
 }

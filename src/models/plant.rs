@@ -166,7 +166,56 @@ impl Model for WebPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fmi2::Start;
+    use crate::fmi2::testutil::{my_log, TestHost, ERROR, OK};
+    use crate::fmi2::{craft_state, Phase, Start};
+
+    /// Finding 3 of issue 14: a state with NaN tension or speeds, or Inf, was accepted.
+    #[test]
+    fn non_finite_or_impossible_plant_states_are_refused() {
+        let values = Values::from_table(&VARS);
+        let m = WebPlant::setup(&values, 0.0).unwrap();
+        let good = m.state();
+        let cases: Vec<(fn(&mut WebPlantState), &str)> = vec![
+            (|s| s.plant.tension = f64::NAN, "not finite"),
+            (|s| s.plant.omega_u = f64::NAN, "not finite"),
+            (|s| s.plant.omega_r = f64::INFINITY, "not finite"),
+            (|s| s.plant.tension = -1.0, "must be >= 0"),
+            (|s| s.plant.theta_u = 1e9, "unwind roll reached its core"),
+            (|s| s.plant.tension_lc = 3.0, "load-cell state equals the tension"),
+        ];
+        for (edit, words) in cases {
+            let host = TestHost::<WebPlant>::initialized();
+            let mut st = good.clone();
+            edit(&mut st);
+            let before = my_log().len();
+            let buf = craft_state::<WebPlant>(Phase::StepComplete, 0.0, 0.0, values.clone(), Some(st));
+            assert_eq!(host.restore(&buf), ERROR);
+            let log = my_log()[before..].join("\n");
+            assert!(log.contains(words), "expected {words:?} in {log}");
+            assert_eq!(host.do_step(0.0, 1e-3), OK);
+        }
+        let host = TestHost::<WebPlant>::initialized();
+        let buf = craft_state::<WebPlant>(Phase::StepComplete, 0.0, 0.0, values, Some(good));
+        assert_eq!(host.restore(&buf), OK);
+    }
+
+    /// Finding 5: a communication point 0.9 ms off at t = 1e6 s was accepted.
+    #[test]
+    fn a_communication_point_off_the_time_is_refused_at_any_magnitude() {
+        let host = TestHost::<WebPlant>::new();
+        // SAFETY: a live instance; FMI 2.0 calling sequence.
+        unsafe {
+            use crate::fmi2::abi;
+            assert_eq!(abi::setup_experiment::<WebPlant>(host.c, 0, 0.0, 1e6, 0, 0.0), OK);
+            assert_eq!(abi::enter_initialization_mode::<WebPlant>(host.c), OK);
+            assert_eq!(abi::exit_initialization_mode::<WebPlant>(host.c), OK);
+        }
+        assert_eq!(host.do_step(1e6 + 9e-4, 1e-3), ERROR);
+        assert_eq!(host.do_step(1e6, 1e-3), OK);
+        let (s, y) = host.get_real(&["tension"]);
+        assert_eq!(s, OK);
+        assert!(y[0].is_finite());
+    }
 
     #[test]
     fn table_starts_are_the_plant_defaults() {
