@@ -175,7 +175,8 @@ mod tests {
         let values = Values::from_table(&VARS);
         let m = WebPlant::setup(&values, 0.0).unwrap();
         let good = m.state();
-        let cases: Vec<(fn(&mut WebPlantState), &str)> = vec![
+        type Edit = fn(&mut WebPlantState);
+        let cases: Vec<(Edit, &str)> = vec![
             (|s| s.plant.tension = f64::NAN, "not finite"),
             (|s| s.plant.omega_u = f64::NAN, "not finite"),
             (|s| s.plant.omega_r = f64::INFINITY, "not finite"),
