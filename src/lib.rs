@@ -36,7 +36,7 @@
 //!     plant.advance(out.u_u, out.u_r, 1e-3).unwrap();
 //! }
 //! let t_kgf = plant.outputs().tension / webtension::G0;
-//! assert!((t_kgf - 0.509).abs() < 0.002, "{t_kgf}"); // docs/model.md §5: 0.509 kgf at 10 s
+//! assert!((t_kgf - 0.509).abs() < 0.002, "{t_kgf}"); // docs/model.md §5: 0.509 kgf at 9.9-10 s
 //! ```
 #![allow(non_snake_case)]
 #![deny(unsafe_op_in_unsafe_fn)]

@@ -1,4 +1,4 @@
-//! The design tool against MODEL.md §3-§4: gains, eigenvalues, margins, crossings, the
+//! The design tool against docs/model.md §3-§4: gains, eigenvalues, margins, crossings, the
 //! linearisation against the plant's own right-hand side, the parameter file.
 
 use nalgebra::Complex;
@@ -28,7 +28,7 @@ fn default_design_reproduces_model_section_4_gains() {
         ("K_io", o.K_io, 3.269e-2),
         ("T_f", o.T_f, 0.015),
     ] {
-        assert!(rel(got, spec) < 0.005, "{name} = {got}, MODEL.md §4: {spec}");
+        assert!(rel(got, spec) < 0.005, "{name} = {got}, docs/model.md §4: {spec}");
     }
     // kgf-based values of the paper's units
     assert!(rel(g.K_pt * G0, 0.4328) < 0.005);
@@ -94,7 +94,7 @@ fn margins_and_every_crossing() {
 fn open_loop_and_closed_mimo_eigenvalues() {
     let d = design(&DesignConfig::default()).unwrap();
     let eig: Vec<Complex<f64>> = d.linear.eigenvalues.iter().map(|p| Complex::new(p.0, p.1)).collect();
-    // MODEL.md §4: ≈ −0.716 s⁻¹ and −6.17 ± 133.9j
+    // docs/model.md §4: ≈ −0.716 s⁻¹ and −6.17 ± 133.9j
     for spec in [Complex::new(-0.716, 0.0), Complex::new(-6.17, 133.9), Complex::new(-6.17, -133.9)] {
         let best = eig.iter().map(|z| (z - spec).norm()).fold(f64::INFINITY, f64::min);
         assert!(best < 0.005 * spec.norm().max(1.0) && (best < 0.01 || spec.im != 0.0), "{spec} not in {eig:?}");

@@ -1,4 +1,4 @@
-//! The digital tension controller of Lin (2003), MODEL.md §2-§3, as plain Rust.
+//! The digital tension controller of Lin (2003), docs/model.md §2-§3, as plain Rust.
 //!
 //! Components (each individually usable and tested):
 //! * [`SpeedProfile`]: the start-up reference `V_ref(t)`;
@@ -332,7 +332,7 @@ impl Controller {
         Ok(())
     }
 
-    /// Bumpless start at the static equilibrium of the initial inputs (MODEL.md §5), for sample
+    /// Bumpless start at the static equilibrium of the initial inputs (docs/model.md §5), for sample
     /// instant k = 0. The speeds are taken as constant (zero acceleration):
     /// * observers at their constant-speed steady state (`ω̂ = x_f = ω_u`, `z = K_u u_u(0) +
     ///   b̂ ω_u + Ĉ σ(ω_u)`; Song: `y = ω_u`, `α̂ = 0`);

@@ -1,11 +1,11 @@
-//! The unified PI-type tension observer (MODEL.md §2, Fig. 4; Figs. 2 and 3 and Cases 1-3 are
+//! The unified PI-type tension observer (docs/model.md §2, Fig. 4; Figs. 2 and 3 and Cases 1-3 are
 //! parameter choices), its gain procedure and its discretisation.
 
 use crate::numerics::spectral_radius;
 use nalgebra::{DMatrix, Matrix3};
 use serde::{Deserialize, Serialize};
 
-/// Observer gains from the procedure of MODEL.md §2: `K_po = 2 Ĵ/τ_o`, `K_io = Ĵ/(ζ τ_o)²`,
+/// Observer gains from the procedure of docs/model.md §2: `K_po = 2 Ĵ/τ_o`, `K_io = Ĵ/(ζ τ_o)²`,
 /// `T_f = τ_o / a`. Returns `(K_po, K_io, T_f)`.
 ///
 /// With `ζ = 1` the characteristic polynomial `Ĵ s² + K_po s + K_io` is `Ĵ (s + 1/τ_o)²`: a double
@@ -24,7 +24,7 @@ pub fn coulomb_sign(omega: f64) -> f64 {
     }
 }
 
-/// Unified PI observer (MODEL.md §2), inputs `ω_u` and the drive voltage `u_u`:
+/// Unified PI observer (docs/model.md §2), inputs `ω_u` and the drive voltage `u_u`:
 ///
 /// ```text
 /// e    = ω_u − ω̂_u
@@ -170,7 +170,7 @@ mod tests {
     #[test]
     fn gains_from_procedure() {
         let (K_po, K_io, T_f) = observer_gains(7.3550e-4, 0.15, 1.0, 10.0);
-        // MODEL §4: 9.807e-3, 3.269e-2, 0.015
+        // docs/model.md §4: 9.807e-3, 3.269e-2, 0.015
         assert!((K_po - 9.807e-3).abs() / 9.807e-3 < 5e-4);
         assert!((K_io - 3.269e-2).abs() / 3.269e-2 < 5e-4);
         assert!((T_f - 0.015).abs() < 1e-15);

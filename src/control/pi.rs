@@ -1,4 +1,4 @@
-//! Discrete PI law with output saturation and anti-windup (MODEL.md §3, (24), (25)).
+//! Discrete PI law with output saturation and anti-windup (docs/model.md §3, (24), (25)).
 
 use serde::{Deserialize, Serialize};
 

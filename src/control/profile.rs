@@ -1,4 +1,4 @@
-//! Start-up speed reference V_ref(t) (MODEL.md §4).
+//! Start-up speed reference V_ref(t) (docs/model.md §4).
 
 use serde::{Deserialize, Serialize};
 

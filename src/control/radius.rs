@@ -1,5 +1,5 @@
 //! Online roll radii (29), (30) from the encoder angles, and the unwind inertia `Ĵ_u = J(R̂_u)`
-//! (MODEL.md §1, §3).
+//! (docs/model.md §1, §3).
 
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -79,7 +79,7 @@ mod tests {
         // one revolution removes / adds exactly one web thickness
         assert!((r.unwind_radius(2.0 * PI) - (0.035 - 40e-6)).abs() < 1e-15);
         assert!((r.rewind_radius(2.0 * PI) - (0.0125 + 40e-6)).abs() < 1e-15);
-        // MODEL §4: R_u(10 s) ≈ 0.0313 m; ∫ω_u ≈ 3.5 m/s ... ≈ 580 rad at 10 s
+        // docs/model.md §4: R_u(10 s) ≈ 0.0313 m; ∫ω_u ≈ 3.5 m/s ... ≈ 580 rad at 10 s
         let theta = 2.0 * PI * (0.035 - 0.0313) / 40e-6;
         assert!((r.unwind_radius(theta) - 0.0313).abs() < 1e-12);
     }
@@ -95,7 +95,7 @@ mod tests {
     #[test]
     fn inertia_matches_model_table() {
         let r = est();
-        // MODEL §4: J_u(R_u0) = 7.3550e-4 kg m², J_fix = 6.783e-4 kg m²
+        // docs/model.md §4: J_u(R_u0) = 7.3550e-4 kg m², J_fix = 6.783e-4 kg m²
         assert!((r.inertia(0.035) - 7.3550e-4).abs() < 5e-9);
         assert!((r.min_inertia() - 6.783e-4).abs() / 6.783e-4 < 1e-4);
         assert_eq!(r.max_inertia(), r.inertia(0.035));

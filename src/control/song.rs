@@ -1,5 +1,5 @@
 //! Song's tension formula (9), (10) with a second-order filtered derivative of the unwind speed
-//! (MODEL.md §2).
+//! (docs/model.md §2).
 
 use nalgebra::{DMatrix, Matrix2};
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! Controller-level tests against MODEL.md §2-§5.
+//! Controller-level tests against docs/model.md §2-§5.
 
 use super::*;
 use crate::G0;
@@ -8,10 +8,10 @@ use std::f64::consts::PI;
 const T_REF: f64 = 0.5 * G0; // 4.903 N
 
 // ---------------------------------------------------------------------------------------------
-// default gains vs the design procedures of MODEL.md §2 and §3
+// default gains vs the design procedures of docs/model.md §2 and §3
 // ---------------------------------------------------------------------------------------------
 
-/// Rig values of MODEL.md §4 used by the design (not controller parameters).
+/// Rig values of docs/model.md §4 used by the design (not controller parameters).
 const K_WEB: f64 = 9468.5;
 const L_WEB: f64 = 0.3;
 const V_BAR: f64 = 3.5;
@@ -32,7 +32,7 @@ fn G_s(w: f64, J_r: f64, R_r: f64) -> Complex<f64> {
     num / den
 }
 
-/// MODEL.md §3: `K_p = cos(−5°)/|G(jω₁)|`, `K_i = −ω₁ sin(−5°)/|G(jω₁)|`.
+/// docs/model.md §3: `K_p = cos(−5°)/|G(jω₁)|`, `K_i = −ω₁ sin(−5°)/|G(jω₁)|`.
 fn pm_gains(g: Complex<f64>, w1: f64) -> (f64, f64) {
     let d = (-5.0f64).to_radians();
     (d.cos() / g.norm(), -w1 * d.sin() / g.norm())
@@ -98,7 +98,7 @@ fn default_params_are_case_4_and_valid() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// MODEL.md §2 table: synthetic plant-consistent inputs
+// docs/model.md §2 table: synthetic plant-consistent inputs
 // ---------------------------------------------------------------------------------------------
 
 /// The "true" unwind roll: `J ω' = R t − K_u u − b ω − C` with constant `u` and `ω = α t`, i.e.
@@ -397,7 +397,7 @@ fn rest_inputs(t_m: f64) -> ControllerInputs {
 
 #[test]
 fn bumpless_start_at_rest() {
-    // (params, plant's t(0) of MODEL §5, expected u_u(0), u_r(0), t̂(0)) in kgf-friendly numbers:
+    // (params, plant's t(0) of docs/model.md §5, expected u_u(0), u_r(0), t̂(0)) in kgf-friendly numbers:
     // Case 4: u_u = (0.035·0.5 − 0.0035)/0.01 = 1.4 V, u_r = 0.0125·0.5/0.01 = 0.625 V
     // Case 1: u_u = 1.75 V, t(0) = 0.6 kgf, u_r = 0.75 V
     let song = ControllerParams { feedback: Feedback::Song, ..Default::default() };
@@ -781,7 +781,7 @@ fn closed_loop(p: ControllerParams) -> [f64; 4] {
 
 #[test]
 fn closed_loop_reproduces_reference_table() {
-    // MODEL.md §5 reference values (kgf) of an independent simulation
+    // docs/model.md §5 reference values (kgf) of an independent simulation
     let lc = ControllerParams { feedback: Feedback::LoadCell, ..Default::default() };
     let table = [
         (ControllerParams::case(1).unwrap(), [0.600, 0.721, 0.814, 0.802]),

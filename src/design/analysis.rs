@@ -57,7 +57,7 @@ pub struct LoopReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct LinearReport {
     pub op: OpPoint,
-    /// (23) as in MODEL.md §3, row-major
+    /// (23) as in docs/model.md §3, row-major
     pub A: [[f64; 3]; 3],
     pub B: [[f64; 2]; 3],
     /// exact Jacobian `A[0][2] = K R_r − t̄ R_r / L`

@@ -23,7 +23,7 @@ pub enum FrictionMode {
 /// (Lin 2003, Section IV) from plant parameters.
 #[derive(Debug, Clone, Args)]
 pub struct DesignArgs {
-    /// Parameter file (.toml or .json) over the defaults of MODEL.md §4; omit for the defaults.
+    /// Parameter file (.toml or .json) over the defaults of docs/model.md §4; omit for the defaults.
     #[arg(short, long)]
     pub params: Option<PathBuf>,
     /// Output directory for the report, plots and parameter file.

@@ -1,4 +1,4 @@
-//! PI gains by phase margin (MODEL.md §3) and observer gains (MODEL.md §2).
+//! PI gains by phase margin (docs/model.md §3) and observer gains (docs/model.md §2).
 
 use super::params::{LoopSpec, ObserverSpec};
 use super::tf::{logspace, Tf};
@@ -153,7 +153,7 @@ pub struct ObserverDesign {
     pub poles: Vec<(f64, f64)>,
 }
 
-/// MODEL.md §2: `τ_o = τ_ol/N`, `K_po = 2Ĵ/τ_o`, `K_io = Ĵ/(ζ τ_o)²`, `T_f = τ_o/a`.
+/// docs/model.md §2: `τ_o = τ_ol/N`, `K_po = 2Ĵ/τ_o`, `K_io = Ĵ/(ζ τ_o)²`, `T_f = τ_o/a`.
 pub fn design_observer(p: &PlantParams, spec: &ObserverSpec) -> Result<ObserverDesign, String> {
     let J = p.inertia_u(p.R_u0);
     let (tau_ol, src) = match spec.tau_ol {

@@ -3,11 +3,11 @@
 //! x = (Δt, Δω_u, Δω_r), u = (Δu_u, Δu_r); radii (and so inertias) are frozen at the
 //! operating point, as in the paper.
 //!
-//! MODEL.md §3 states (23) with `A[0][2] = K R_r`. The exact Jacobian of (3),
+//! docs/model.md §3 states (23) with `A[0][2] = K R_r`. The exact Jacobian of (3),
 //! `dt/dt = K (R_r ω_r − R_u ω_u) − t R_r ω_r / L`, has `A[0][2] = K R_r − t̄ R_r / L`;
 //! the two differ by the relative amount `t̄ / (K L)` (0.17 % at the defaults).
-//! [`model23`] is the spec's form and is what the gain design uses (it reproduces the
-//! gains of MODEL.md §4); [`jacobian_exact`] is the exact one, which the numerical
+//! [`model23`] is the form of docs/model.md §3 and is what the gain design uses (it reproduces the
+//! gains of docs/model.md §4); [`jacobian_exact`] is the exact one, which the numerical
 //! Jacobian of the plant's own right-hand side must match.
 
 use crate::plant::{Plant, PlantParams, PlantState};
@@ -58,7 +58,7 @@ fn b_matrix(p: &PlantParams, op: &OpPoint) -> Matrix3x2<f64> {
     Matrix3x2::new(0.0, 0.0, -p.K_u / op.J_u, 0.0, 0.0, p.K_r / op.J_r)
 }
 
-/// (23) as stated in MODEL.md §3.
+/// (23) as stated in docs/model.md §3.
 pub fn model23(p: &PlantParams, op: &OpPoint) -> LinearModel {
     let A = Matrix3::new(
         -op.V_r / p.L,

@@ -36,7 +36,7 @@ pub fn speed_plant(m: &LinearModel) -> Result<Tf, String> {
     Tf::from_state_space(&a, &b, &c, 0.0)
 }
 
-/// (27) in the closed form of MODEL.md §3 (for checking [`tension_plant`]).
+/// (27) in the closed form of docs/model.md §3 (for checking [`tension_plant`]).
 pub fn tension_plant_formula(p: &PlantParams, m: &LinearModel) -> Result<Tf, String> {
     let o = &m.op;
     Tf::from_descending(
@@ -45,7 +45,7 @@ pub fn tension_plant_formula(p: &PlantParams, m: &LinearModel) -> Result<Tf, Str
     )
 }
 
-/// (28) in the closed form of MODEL.md §3.
+/// (28) in the closed form of docs/model.md §3.
 pub fn speed_plant_formula(p: &PlantParams, m: &LinearModel) -> Result<Tf, String> {
     let o = &m.op;
     Tf::from_descending(

@@ -7,7 +7,7 @@
 //! * [`loops`]: decentralised loops (27), (28) and the closed MIMO loop (26);
 //! * [`poly`], [`tf`], [`margins`]: polynomials, transfer functions, frequency responses,
 //!   gain/phase/stability margins and every crossing, as values;
-//! * [`gains`]: PI gains by phase margin (MODEL.md §3), observer gains (MODEL.md §2);
+//! * [`gains`]: PI gains by phase margin (docs/model.md §3), observer gains (docs/model.md §2);
 //! * [`analysis`]: the whole design, roll-life and eccentricity robustness views;
 //! * [`friction`]: friction identification (31), Fig. 10, through WebPlant.fmu;
 //! * [`report`], [`plot`], [`ssv`]: text/JSON report, PNG plots, SSP parameter file;

@@ -1,6 +1,6 @@
 //! The design tool's input: plant parameters, operating point and design specifications.
 //!
-//! Every field has a default (MODEL.md §4); a parameter file (TOML or JSON) only lists
+//! Every field has a default (docs/model.md §4); a parameter file (TOML or JSON) only lists
 //! what differs. Unknown keys are rejected with their full path, so a typo cannot pass
 //! silently as "default".
 
@@ -30,7 +30,7 @@ impl Default for OperatingPoint {
     }
 }
 
-/// PI design specification for one loop (MODEL.md §3).
+/// PI design specification for one loop (docs/model.md §3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LoopSpec {
     /// Required phase margin φ_m \[deg\].
@@ -42,7 +42,7 @@ pub struct LoopSpec {
     pub fallback_omega: Option<f64>,
 }
 
-/// Observer gain procedure (MODEL.md §2).
+/// Observer gain procedure (docs/model.md §2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObserverSpec {
     /// Filter ratio a = τ_o / T_f (paper range 3-10).

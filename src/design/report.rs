@@ -92,7 +92,7 @@ pub fn text(d: &Design, friction: Option<&FrictionId>) -> String {
     }
     let _ = writeln!(
         out,
-        "exact Jacobian A[0][2] = K R_r − t̄ R_r/L = {:.5} (MODEL (23) uses K R_r = {:.5}; relative {:.3e})",
+        "exact Jacobian A[0][2] = K R_r − t̄ R_r/L = {:.5} ((23) of docs/model.md §3 uses K R_r = {:.5}; relative {:.3e})",
         d.linear.A02_exact,
         d.linear.A[0][2],
         (d.linear.A[0][2] - d.linear.A02_exact) / d.linear.A[0][2]
@@ -113,7 +113,7 @@ pub fn text(d: &Design, friction: Option<&FrictionId>) -> String {
     loop_text(&mut out, "Speed loop (28), PI (25)", &d.speed, "V s/rad", "V/rad");
 
     let ob = &d.observer;
-    let _ = writeln!(out, "\n== Observer (MODEL.md §2) ==");
+    let _ = writeln!(out, "\n== Observer (docs/model.md §2) ==");
     let _ = writeln!(
         out,
         "a = {}, N = {}, ζ = {}; J_u(R_u0) = {:.5e} kg m²; τ_ol = {:.4} s ({}); τ_o = {:.4} s",

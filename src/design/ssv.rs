@@ -28,7 +28,7 @@ pub fn controller_params(d: &Design) -> ControllerParams {
         K_po: d.observer.K_po,
         K_io: d.observer.K_io,
         T_f: d.observer.T_f,
-        // Song's filter with the PI observer's bandwidth (MODEL.md §4: ω_f = 1/T_f = 66.7 rad/s)
+        // Song's filter with the PI observer's bandwidth (docs/model.md §4: ω_f = 1/T_f = 66.7 rad/s)
         omega_f: 1.0 / d.observer.T_f,
         R_u0: p.R_u0,
         R_r0: p.R_r0,

@@ -1,4 +1,4 @@
-//! Physics tests of the plant against hand-derived numbers (MODEL.md §1, §4).
+//! Physics tests of the plant against hand-derived numbers (docs/model.md §1, §4).
 
 use super::*;
 use crate::G0;
@@ -14,7 +14,7 @@ fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
-/// The start-up speed profile of MODEL.md §4 \[m/s\].
+/// The start-up speed profile of docs/model.md §4 \[m/s\].
 fn v_ref(t: f64) -> f64 {
     if t < 2.0 {
         0.0
@@ -26,7 +26,7 @@ fn v_ref(t: f64) -> f64 {
 }
 
 /// A minimal digital load-cell feedback loop (Fig. 5 with the gains of
-/// MODEL.md §4), sampled every 1 ms, written here only to exercise the plant
+/// docs/model.md §4), sampled every 1 ms, written here only to exercise the plant
 /// the way the reference start-up does. Returns the tension every 1 ms and the
 /// final plant.
 fn startup_lc(params: PlantParams, t_end: f64) -> (Vec<f64>, Plant) {
@@ -34,7 +34,7 @@ fn startup_lc(params: PlantParams, t_end: f64) -> (Vec<f64>, Plant) {
     let t_ref = 0.5 * G0;
     let mut plant = Plant::new(PlantParams { tension_0: t_ref, ..params }).unwrap();
     let p = plant.params.clone();
-    // bumpless start on the verge of slip (C_hat = C_s), MODEL.md §5
+    // bumpless start on the verge of slip (C_hat = C_s), docs/model.md §5
     let mut i_t = (p.R_u0 * t_ref - p.C_su) / p.K_u;
     let mut i_s = p.R_r0 * t_ref / p.K_r;
     let n = (t_end / TS).round() as usize;
@@ -95,7 +95,7 @@ fn at_rest_within_static_friction_both_rolls_stay_stuck() {
     let p = defaults();
     let t0 = p.tension_0;
     // the unwind on the verge of forward slip, computed in two different
-    // orders as a controller might (MODEL.md §5)
+    // orders as a controller might (docs/model.md §5)
     let candidates =
         [(p.R_u0 * t0 - p.C_su) / p.K_u, p.R_u0 * t0 / p.K_u - p.C_su / p.K_u, (t0 * p.R_u0 - p.C_su) * (1.0 / p.K_u)];
     // the observer start (Case 1, Ĉ = 0): t(0) = t_ref + C_s/R_u0, u_u = R_u0 t_ref/K_u
@@ -206,7 +206,7 @@ fn radius_after_n_turns_and_startup_radius() {
     assert!((plant.radius_r() - 0.0165).abs() < 1e-15);
     let y = plant.outputs();
     assert_eq!((y.R_u, y.R_r), (plant.radius_u(), plant.radius_r()));
-    // the 10 s start-up ends near R_u = 0.0313 m, ω_u = 111.5 rad/s (MODEL.md §4)
+    // the 10 s start-up ends near R_u = 0.0313 m, ω_u = 111.5 rad/s (docs/model.md §4)
     let (_, plant) = startup_lc(p, 10.0);
     let y = plant.outputs();
     assert!((y.R_u - 0.0313).abs() < 1e-4, "R_u(10 s) = {}", y.R_u);
