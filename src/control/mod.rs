@@ -17,6 +17,7 @@
 //! Sign convention (plant eq. (1), (2)): positive `u_u` brakes the unwind roll and so raises the
 //! tension; positive `u_r` winds the web on.
 
+mod friction;
 mod observer;
 mod params;
 mod pi;
@@ -26,6 +27,7 @@ mod song;
 #[cfg(test)]
 mod tests;
 
+pub use friction::{FrictionEstimate, FrictionSample, FrictionTuning};
 pub use observer::{coulomb_sign, observer_gains, PiObserver};
 pub use params::{ControllerParams, Feedback, A_O, B_FRICTION, C_FRICTION, TAU_O, TENSION_REF_DEFAULT, ZETA_O};
 pub use pi::PiController;
@@ -88,6 +90,10 @@ pub struct ControllerOutputs {
     pub v_ref: f64,
     /// Online unwind inertia \[kg m²\].
     pub J_u_est: f64,
+    /// Bearing friction the observer uses \[N m s/rad\] (`b_hat`, or its online estimate).
+    pub b_est: f64,
+    /// Coulomb friction the observer uses \[N m\] (`C_hat`, or its online estimate).
+    pub C_est: f64,
 }
 
 /// Everything computed at a sample instant, shared by `outputs` and `sample`.
@@ -129,6 +135,12 @@ pub struct ControllerState {
     pub speed_error: f64,
     /// Unwind speed of the last processed sample \[rad/s\] (for a bumpless retune).
     pub omega_u: f64,
+    /// Rewind speed of the last processed sample \[rad/s\] (friction adaptation).
+    pub omega_r: f64,
+    /// Rewind voltage commanded at the previous sample \[V\] (friction adaptation).
+    pub u_r_prev: f64,
+    /// The friction estimator (with `friction_adaptation` only).
+    pub friction: Option<FrictionEstimate>,
 }
 
 /// The controller of Figs. 5 and 6: tension PI on the unwind drive fed by the PI observer, Song's
@@ -148,6 +160,8 @@ pub struct Controller {
     u_u_prev: f64,
     ramp: RampStart,
     last: LastSample,
+    u_r_prev: f64,
+    friction: Option<FrictionEstimate>,
 }
 
 /// What the controller remembers of the last sample it processed.
@@ -156,6 +170,7 @@ struct LastSample {
     tension_error: f64,
     speed_error: f64,
     omega_u: f64,
+    omega_r: f64,
 }
 
 impl Controller {
@@ -180,6 +195,10 @@ impl Controller {
             u_u_prev: 0.0,
             ramp: params.speed_profile().start(),
             last: LastSample::default(),
+            u_r_prev: 0.0,
+            friction: params
+                .friction_adaptation
+                .then(|| FrictionEstimate::new(params.b_hat, params.C_hat, &params.friction_tuning())),
             params,
         }
     }
@@ -235,6 +254,9 @@ impl Controller {
             tension_error: self.last.tension_error,
             speed_error: self.last.speed_error,
             omega_u: self.last.omega_u,
+            omega_r: self.last.omega_r,
+            u_r_prev: self.u_r_prev,
+            friction: self.friction,
         }
     }
 
@@ -256,6 +278,8 @@ impl Controller {
             ("tension_error", state.tension_error, f64::INFINITY),
             ("speed_error", state.speed_error, f64::INFINITY),
             ("omega_u", state.omega_u, f64::INFINITY),
+            ("omega_r", state.omega_r, f64::INFINITY),
+            ("u_r_prev", state.u_r_prev, u_max),
         ];
         for (name, x, limit) in fields {
             if !x.is_finite() {
@@ -272,6 +296,13 @@ impl Controller {
                 state.ramp_t, state.ramp_v, params.t_hold
             ));
         }
+        match (&state.friction, params.friction_adaptation) {
+            (Some(f), true) => f.check()?,
+            (None, false) => {}
+            (_, on) => {
+                return Err(format!("controller state has no friction estimator that fits friction_adaptation = {on}"))
+            }
+        }
         let mut c = Controller::assemble(params);
         c.set_state(state);
         Ok(c)
@@ -287,7 +318,33 @@ impl Controller {
         self.speed_pi.integral = s.speed_integral;
         self.u_u_prev = s.u_u_prev;
         self.ramp = RampStart { t: s.ramp_t, v: s.ramp_v };
-        self.last = LastSample { tension_error: s.tension_error, speed_error: s.speed_error, omega_u: s.omega_u };
+        self.last = LastSample {
+            tension_error: s.tension_error,
+            speed_error: s.speed_error,
+            omega_u: s.omega_u,
+            omega_r: s.omega_r,
+        };
+        self.u_r_prev = s.u_r_prev;
+        self.friction = s.friction;
+        self.use_friction_estimates();
+    }
+
+    /// With friction adaptation, the observer takes the estimates once they are in use.
+    fn use_friction_estimates(&mut self) {
+        if let Some(f) = self.friction.filter(|f| f.in_use) {
+            self.observer.b_hat = f.theta[0];
+            self.observer.C_hat = f.theta[1];
+        }
+    }
+
+    /// The friction estimator, with `friction_adaptation`.
+    pub fn friction_estimate(&self) -> Option<&FrictionEstimate> {
+        self.friction.as_ref()
+    }
+
+    /// The friction `(b̂, Ĉ)` the observer uses now.
+    pub fn friction_in_use(&self) -> (f64, f64) {
+        (self.observer.b_hat, self.observer.C_hat)
     }
 
     /// Takes new tunable parameters (the rows marked `Tunable` in the table) during a run, at
@@ -366,8 +423,13 @@ impl Controller {
         let ev = self.evaluate(0, inputs);
         self.tension_pi.set_bumpless(u_u0, ev.tension_error);
         self.speed_pi.set_bumpless(u_r0, ev.speed_error);
-        self.last =
-            LastSample { tension_error: ev.tension_error, speed_error: ev.speed_error, omega_u: inputs.omega_u };
+        self.last = LastSample {
+            tension_error: ev.tension_error,
+            speed_error: ev.speed_error,
+            omega_u: inputs.omega_u,
+            omega_r: inputs.omega_r,
+        };
+        self.u_r_prev = u_r0;
     }
 
     fn evaluate(&self, k: u64, inputs: &ControllerInputs) -> Evaluation {
@@ -397,6 +459,8 @@ impl Controller {
                 R_r_est: R_r,
                 v_ref,
                 J_u_est: J_u,
+                b_est: self.observer.b_hat,
+                C_est: self.observer.C_hat,
             },
             tension_error,
             speed_error,
@@ -420,9 +484,27 @@ impl Controller {
         self.speed_pi.update(T_s, ev.speed_error);
         self.observer.step(T_s, inputs.omega_u, ev.out.u_u, ev.out.J_u_est);
         self.song.step(T_s, inputs.omega_u);
+        if let Some(f) = self.friction.as_mut() {
+            let s = FrictionSample {
+                omega: (inputs.omega_u, inputs.omega_r),
+                omega_prev: (self.last.omega_u, self.last.omega_r),
+                u_prev: (self.u_u_prev, self.u_r_prev),
+                radius: (ev.out.R_u_est, ev.out.R_r_est),
+                inertia: (ev.out.J_u_est, self.radius.rewind_inertia(ev.out.R_r_est)),
+                torque_constant: (self.params.K_u, self.params.K_r),
+                T_s,
+            };
+            f.update(&self.params.friction_tuning(), &s);
+        }
+        self.use_friction_estimates();
         self.u_u_prev = ev.out.u_u;
-        self.last =
-            LastSample { tension_error: ev.tension_error, speed_error: ev.speed_error, omega_u: inputs.omega_u };
+        self.u_r_prev = ev.out.u_r;
+        self.last = LastSample {
+            tension_error: ev.tension_error,
+            speed_error: ev.speed_error,
+            omega_u: inputs.omega_u,
+            omega_r: inputs.omega_r,
+        };
         ev.out
     }
 }

@@ -1,7 +1,7 @@
 //! The controller's parameters (one table, docs/model.md §2-§4) and the components they
 //! describe.
 
-use super::{PiObserver, RadiusEstimator, SongEstimator, SpeedProfile};
+use super::{FrictionTuning, PiObserver, RadiusEstimator, SongEstimator, SpeedProfile};
 use crate::param_table;
 use crate::params::Bound::*;
 use crate::params::{ParamSet, ParamType, Scalar};
@@ -30,6 +30,25 @@ const W0: f64 = 2840.5 / (4.0e9 * H0);
 const JU0: f64 = 7.5e-5 * G0;
 const JFIX0: f64 = JU0 - 0.5 * PI * RHO0 * W0 * (RU0 * RU0 * RU0 * RU0 - RCORE * RCORE * RCORE * RCORE);
 const T_REF0: f64 = 0.5 * G0;
+
+// Friction adaptation defaults: the rounded result of `webtension design` for the default line
+// (src/design/adaptation.rs says why each is what it is; a test checks they agree).
+/// Regressor filter: 20 samples of T_s (forward Euler within a few %), well below τ_o = 150 ms.
+pub const ADAPT_TAU: f64 = 0.02;
+/// Equation error: 1 % of the friction torque at the operating speed.
+pub const ADAPT_SIGMA: f64 = 8e-4;
+/// Bearing friction drifts by a tenth of itself in 100 s.
+pub const ADAPT_DRIFT_B: f64 = 5e-6;
+/// Coulomb friction is followed with a time constant of 0.2 s at steady speed.
+pub const ADAPT_DRIFT_C: f64 = 2.7e-3;
+/// Prior: b within about twice the rig's value.
+pub const ADAPT_SD_B0: f64 = 2.0 * B_FRICTION;
+/// Prior: C within about twice the rig's value.
+pub const ADAPT_SD_C0: f64 = 2.0 * C_FRICTION;
+/// Excitation threshold: between the start-up ramp's and the steady speed's (geometric mean).
+pub const ADAPT_EXCITATION: f64 = 0.07;
+/// A roll slides above 1 % of the unwind speed at the operating point.
+pub const ADAPT_OMEGA_MIN: f64 = 1.0;
 
 /// Which tension the tension PI law feeds back.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -103,12 +122,23 @@ param_table! {
         t_hold: f64 = 2.0, "s", NonNegative, Fixed, "Speed profile: time at rest before the ramp";
         accel: f64 = 0.7, "m/s2", NonNegative, Tunable, "Speed profile: surface acceleration of the ramp";
         v_final: f64 = 3.5, "m/s", NonNegative, Tunable, "Speed profile: final surface speed";
+        friction_adaptation: bool = false, "", Any, Fixed, "Case 5: identify b and C online (no load cell) and use the estimates in the observer, starting from b_hat, C_hat";
+        J_fix_r: f64 = JFIX0, "kg.m2", Positive, Fixed, "Controller's rewind motor + hub inertia (friction adaptation only)";
+        adapt_tau: f64 = ADAPT_TAU, "s", Positive, Fixed, "Friction adaptation: regressor filter time constant";
+        adapt_sigma: f64 = ADAPT_SIGMA, "N.m", Positive, Fixed, "Friction adaptation: standard deviation of the regression's equation error";
+        adapt_drift_b: f64 = ADAPT_DRIFT_B, "N.m.s/rad", NonNegative, Fixed, "Friction adaptation: drift of b per square root of a second";
+        adapt_drift_C: f64 = ADAPT_DRIFT_C, "N.m", NonNegative, Fixed, "Friction adaptation: drift of C per square root of a second";
+        adapt_sd_b0: f64 = ADAPT_SD_B0, "N.m.s/rad", Positive, Fixed, "Friction adaptation: prior standard deviation of b about b_hat";
+        adapt_sd_C0: f64 = ADAPT_SD_C0, "N.m", Positive, Fixed, "Friction adaptation: prior standard deviation of C about C_hat";
+        adapt_omega_min: f64 = ADAPT_OMEGA_MIN, "rad/s", Positive, Fixed, "Friction adaptation: a roll slides (and its data count) above this speed";
+        adapt_excitation: f64 = ADAPT_EXCITATION, "1", Positive, Fixed, "Friction adaptation: b and C are separated while the speed regressor changes by this fraction within 50 adapt_tau";
     }
 }
 
 impl ControllerParams {
     /// Paper's Case 1-4 observer settings (`case` 1..=4) on top of the defaults, with the
-    /// rig's friction `B_FRICTION`, `C_FRICTION` as b̂, Ĉ where a case uses them.
+    /// rig's friction `B_FRICTION`, `C_FRICTION` as b̂, Ĉ where a case uses them; Case 5 is
+    /// Case 4 with `b̂ = Ĉ = 0` and the friction identified online (docs/model.md §6).
     pub fn case(case: u8) -> Result<ControllerParams, String> {
         let mut p = ControllerParams::default();
         let (g, b, c) = match case {
@@ -116,11 +146,13 @@ impl ControllerParams {
             2 => (false, 0.0, C_FRICTION),
             3 => (false, B_FRICTION, C_FRICTION),
             4 => (true, B_FRICTION, C_FRICTION),
-            _ => return Err(format!("case = {case} must be 1, 2, 3 or 4")),
+            5 => (true, 0.0, 0.0),
+            _ => return Err(format!("case = {case} must be 1, 2, 3, 4 or 5")),
         };
         p.inertia_compensation = g;
         p.b_hat = b;
         p.C_hat = c;
+        p.friction_adaptation = case == 5;
         Ok(p)
     }
 
@@ -132,6 +164,7 @@ impl ControllerParams {
             h: self.h,
             R_core: self.R_core,
             J_fix_u: self.J_fix_u,
+            J_fix_r: self.J_fix_r,
             rho: self.rho,
             w: self.w,
         }
@@ -145,6 +178,20 @@ impl ControllerParams {
     /// Song's estimator (zero state) these parameters describe.
     pub fn song_estimator(&self) -> SongEstimator {
         SongEstimator::new(self.omega_f, self.zeta_f, self.K_u)
+    }
+
+    /// The friction estimator's tuning.
+    pub fn friction_tuning(&self) -> FrictionTuning {
+        FrictionTuning {
+            tau: self.adapt_tau,
+            sigma: self.adapt_sigma,
+            drift_b: self.adapt_drift_b,
+            drift_C: self.adapt_drift_C,
+            sd_b0: self.adapt_sd_b0,
+            sd_C0: self.adapt_sd_C0,
+            omega_min: self.adapt_omega_min,
+            excitation: self.adapt_excitation,
+        }
     }
 
     /// The speed reference these parameters describe.

@@ -24,6 +24,9 @@ pub struct RadiusEstimator {
     pub R_core: f64,
     /// Fixed (motor + hub) inertia of the unwind drive \[kg m²\].
     pub J_fix_u: f64,
+    /// Fixed (motor + hub) inertia of the rewind drive \[kg m²\] (used by the friction
+    /// adaptation only).
+    pub J_fix_r: f64,
     /// Web density \[kg/m³\].
     pub rho: f64,
     /// Web width \[m\].
@@ -44,6 +47,11 @@ impl RadiusEstimator {
     /// Inertia of the unwind roll of radius `R` \[kg m²\].
     pub fn inertia(&self, R: f64) -> f64 {
         self.J_fix_u + 0.5 * PI * self.rho * self.w * (R.powi(4) - self.R_core.powi(4))
+    }
+
+    /// Inertia of the rewind roll of radius `R` \[kg m²\].
+    pub fn rewind_inertia(&self, R: f64) -> f64 {
+        self.J_fix_r + 0.5 * PI * self.rho * self.w * (R.powi(4) - self.R_core.powi(4))
     }
 
     /// `Ĵ_u` at the unwind angle `theta_u` \[kg m²\].

@@ -866,3 +866,84 @@ fn a_retuned_speed_profile_continues_its_ramp() {
     assert_eq!((s.ramp_t, s.ramp_v), (3.0, v_before));
     assert!((c.outputs(5000, &next).v_ref - (v_before + 0.35 * 2.0)).abs() < 1e-12);
 }
+
+/// A closed loop of `p` with the plant of crate::plant at 0.5 kgf, started as docs/model.md §5
+/// says, for `n` samples; `change(k, plant)` may retune the plant. Returns (t, tension,
+/// controller outputs) every sample.
+fn run_loop(
+    p: ControllerParams,
+    n: u64,
+    mut change: impl FnMut(u64, &mut crate::plant::Plant),
+) -> Vec<(f64, f64, ControllerOutputs)> {
+    let t0 = if p.feedback == Feedback::LoadCell { T_REF } else { T_REF + (C_FRICTION - p.C_hat) / 0.035 };
+    let mut c = Controller::new(p).unwrap();
+    let mut plant =
+        crate::plant::Plant::new(crate::plant::PlantParams { tension_0: t0, ..Default::default() }).unwrap();
+    let read = |pl: &crate::plant::Plant| {
+        let y = pl.outputs();
+        ControllerInputs {
+            omega_u: y.omega_u,
+            omega_r: y.omega_r,
+            theta_u: y.theta_u,
+            theta_r: y.theta_r,
+            tension_meas: y.tension,
+            tension_ref: T_REF,
+        }
+    };
+    c.initialize(&read(&plant));
+    let mut out = Vec::with_capacity(n as usize);
+    for k in 0..n {
+        change(k, &mut plant);
+        let inp = read(&plant);
+        let y = c.sample(k, &inp);
+        out.push((k as f64 * 1e-3, plant.outputs().tension, y));
+        plant.advance(y.u_u, y.u_r, 1e-3).unwrap();
+    }
+    out
+}
+
+fn max_dev(run: &[(f64, f64, ControllerOutputs)], t0: f64, t1: f64) -> f64 {
+    run.iter().filter(|r| r.0 >= t0 && r.0 <= t1).map(|r| (r.1 - T_REF).abs()).fold(0.0, f64::max)
+}
+
+fn rms_dev(run: &[(f64, f64, ControllerOutputs)], t0: f64, t1: f64) -> f64 {
+    let d: Vec<f64> = run.iter().filter(|r| r.0 >= t0 && r.0 <= t1).map(|r| r.1 - T_REF).collect();
+    (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt()
+}
+
+/// Case 5 (docs/model.md §6): from b̂ = Ĉ = 0 the estimates reach the plant's b and C within
+/// 10 % by 7 s, and over 5-10 s the tension deviates at most 1.2 times as much as Case 4's.
+#[test]
+fn case5_identifies_the_friction_online_and_holds_the_tension_like_case4() {
+    let case4 = run_loop(ControllerParams::case(4).unwrap(), 10_000, |_, _| {});
+    let case5 = run_loop(ControllerParams::case(5).unwrap(), 10_000, |_, _| {});
+    let at7 = case5[7000].2;
+    assert!((at7.b_est / B_FRICTION - 1.0).abs() < 0.1, "b = {} vs {B_FRICTION}", at7.b_est);
+    assert!((at7.C_est / C_FRICTION - 1.0).abs() < 0.1, "C = {} vs {C_FRICTION}", at7.C_est);
+    // before both rolls slide (0-2 s) nothing is learnt: the estimates are the initial zeros
+    assert!(case5[..2000].iter().all(|r| r.2.b_est == 0.0 && r.2.C_est == 0.0));
+    let (m4, m5) = (max_dev(&case4, 5.0, 10.0), max_dev(&case5, 5.0, 10.0));
+    assert!(m5 <= 1.2 * m4, "Case 5 {m5} N vs Case 4 {m4} N over 5-10 s");
+}
+
+/// Drift: C_u and C_r (and the static friction) doubled at 8 s: Ĉ follows within 1 s, and from
+/// 10 s on (the transient over) the tension error is within twice Case 4's steady error over
+/// the same time without the change; Case 4 holding the stale Ĉ is far off.
+#[test]
+fn case5_follows_a_friction_change_that_stale_case4_cannot() {
+    let double = |k: u64, plant: &mut crate::plant::Plant| {
+        if k == 8000 {
+            let mut p = plant.params().clone();
+            (p.C_su, p.C_sr, p.C_u, p.C_r) = (2.0 * p.C_su, 2.0 * p.C_sr, 2.0 * p.C_u, 2.0 * p.C_r);
+            plant.set_params(p).unwrap();
+        }
+    };
+    let steady4 = run_loop(ControllerParams::case(4).unwrap(), 20_000, |_, _| {});
+    let stale4 = run_loop(ControllerParams::case(4).unwrap(), 20_000, double);
+    let case5 = run_loop(ControllerParams::case(5).unwrap(), 20_000, double);
+    let c9 = case5[9000].2.C_est;
+    assert!((c9 / (2.0 * C_FRICTION) - 1.0).abs() < 0.1, "C at 9 s = {c9} vs {}", 2.0 * C_FRICTION);
+    let (e4, e5, stale) = (rms_dev(&steady4, 10.0, 20.0), rms_dev(&case5, 10.0, 20.0), rms_dev(&stale4, 10.0, 20.0));
+    assert!(e5 <= 2.0 * e4, "Case 5 after the change {e5} N vs Case 4's steady {e4} N");
+    assert!(stale > 5.0 * e5, "stale Case 4 {stale} N");
+}

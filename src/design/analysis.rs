@@ -1,6 +1,7 @@
 //! The whole Section IV design from a [`DesignConfig`]: linearisation, decentralised
 //! loops, PI and observer gains, margins, the closed MIMO loop, robustness views.
 
+use super::adaptation::AdaptationDesign;
 use super::gains::{design_observer, design_pi, ObserverDesign, PiDesign};
 use super::linear::{jacobian_exact, model23, LinearModel, OpPoint};
 use super::loops::{speed_plant, tension_plant, ClosedLoop, PiGains, IN_ECC, IN_T_REF, IN_W_REF, OUT_T, OUT_W_R};
@@ -142,6 +143,8 @@ pub struct Design {
     pub mimo: MimoReport,
     pub life: Vec<LifePoint>,
     pub eccentricity: EccentricityReport,
+    /// Tuning of the online friction identification (Case 5) and its simulated start-up.
+    pub adaptation: AdaptationDesign,
 }
 
 fn pairs(v: &[Complex<f64>]) -> Vec<(f64, f64)> {
@@ -364,7 +367,9 @@ pub fn design(cfg: &DesignConfig) -> Result<Design, String> {
         note,
     };
 
-    Ok(Design { config: cfg.clone(), linear, tension, speed, gains, observer, mimo, life, eccentricity })
+    let base = super::ssv::controller_params_of(cfg, &gains, &observer);
+    let adaptation = super::adaptation::design_adaptation(cfg, &base)?;
+    Ok(Design { config: cfg.clone(), linear, tension, speed, gains, observer, mimo, life, eccentricity, adaptation })
 }
 
 fn cl_tf(r: &TfReport) -> Result<Tf, String> {

@@ -13,6 +13,7 @@
 //! * [`report`], [`plot`], [`ssv`]: text/JSON report, PNG plots, SSP parameter file;
 //! * [`cli`]: the `webtension design` command.
 
+pub mod adaptation;
 pub mod analysis;
 pub mod cli;
 pub mod friction;

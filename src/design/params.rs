@@ -4,6 +4,7 @@
 //! what differs. Unknown keys are rejected with their full path, so a typo cannot pass
 //! silently as "default".
 
+use super::adaptation::AdaptationSpec;
 use crate::control::SpeedProfile;
 use crate::plant::PlantParams;
 use serde::{Deserialize, Serialize};
@@ -124,6 +125,8 @@ pub struct DesignConfig {
     pub life_points: usize,
     pub friction_id: FrictionIdSpec,
     pub grid: Grid,
+    /// Tuning rules of the online friction identification (Case 5).
+    pub adaptation: AdaptationSpec,
 }
 
 impl Default for DesignConfig {
@@ -140,6 +143,7 @@ impl Default for DesignConfig {
             life_points: 12,
             friction_id: FrictionIdSpec::default(),
             grid: Grid::default(),
+            adaptation: AdaptationSpec::default(),
         }
     }
 }

@@ -128,6 +128,38 @@ pub fn text(d: &Design, friction: Option<&FrictionId>) -> String {
         cplx(&ob.poles)
     );
 
+    let a = &d.adaptation;
+    let _ = writeln!(out, "\n== Online friction identification, Case 5 (docs/model.md §6) ==");
+    let _ = writeln!(
+        out,
+        "regressor filter τ = {} s (20 T_s; τ_o = {:.3} s); equation error σ = {:.1e} N m (1 % of b ω_u + C at V̄_r; noise-free residual {:.1e} N m)",
+        a.tau, ob.tau_o, a.sigma, a.residual_rms
+    );
+    let _ = writeln!(
+        out,
+        "drift: C {:.2e} N m/√s (followed with a 0.2 s time constant at steady speed), b {:.1e} N m s/rad/√s (a tenth in 100 s); priors 2 b = {:.3e}, 2 C = {:.4e}; slides above {} rad/s",
+        a.drift_C, a.drift_b, a.sd_b0, a.sd_C0, a.omega_min
+    );
+    let _ = writeln!(
+        out,
+        "conditioning of the regression (correlation of the regressors): ramp {:.4}, steady speed {:.6} (b and C separable on the ramp only)",
+        a.correlation_ramp, a.correlation_steady
+    );
+    let _ = writeln!(
+        out,
+        "excitation threshold {} (geometric mean of the ramp's smallest relative change of φ₁, {:.3}, and the steady speed's largest, {:.3}): below it only C is updated",
+        a.excitation, a.excitation_ramp_min, a.excitation_steady_max
+    );
+    let _ = writeln!(
+        out,
+        "simulated Case 5 start-up: estimates in use from {}; at the ramp's end b̂ = {:.4e} ({:+.2} %), Ĉ = {:.4e} ({:+.2} %)",
+        a.in_use_at.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "never".into()),
+        a.b_at_ramp_end,
+        100.0 * a.b_error,
+        a.C_at_ramp_end,
+        100.0 * a.C_error
+    );
+
     let m = &d.mimo;
     let _ = writeln!(out, "\n== Closed MIMO loop (26) ==");
     let _ = writeln!(out, "eigenvalues: {}  ({})", cplx(&m.eigenvalues), if m.stable { "stable" } else { "UNSTABLE" });

@@ -9,32 +9,53 @@
 //! start-up profile) taken from the design's plant parameters.
 
 use super::analysis::Design;
+use super::gains::ObserverDesign;
+use super::loops::PiGains;
+use super::params::DesignConfig;
 use crate::control::ControllerParams;
 use crate::params::{ParamSet, Scalar};
 
-/// The controller parameters the design produces (Case 4 observer settings).
+/// The controller parameters the design produces (Case 4 observer settings, and the tuning of
+/// the online friction identification for Case 5).
 pub fn controller_params(d: &Design) -> ControllerParams {
-    let p = &d.config.plant;
-    let s = &d.config.startup;
+    let a = &d.adaptation;
+    ControllerParams {
+        adapt_tau: a.tau,
+        adapt_sigma: a.sigma,
+        adapt_drift_b: a.drift_b,
+        adapt_drift_C: a.drift_C,
+        adapt_sd_b0: a.sd_b0,
+        adapt_sd_C0: a.sd_C0,
+        adapt_omega_min: a.omega_min,
+        adapt_excitation: a.excitation,
+        ..controller_params_of(&d.config, &d.gains, &d.observer)
+    }
+}
+
+/// The Case 4 controller of a line with the designed gains and observer.
+pub fn controller_params_of(cfg: &DesignConfig, gains: &PiGains, observer: &ObserverDesign) -> ControllerParams {
+    let p = &cfg.plant;
+    let s = &cfg.startup;
     let base = ControllerParams::default();
     ControllerParams {
         inertia_compensation: true,
         b_hat: p.b_u,
         C_hat: p.C_u,
-        K_pt: d.gains.K_pt,
-        K_it: d.gains.K_it,
-        K_ps: d.gains.K_ps,
-        K_is: d.gains.K_is,
-        K_po: d.observer.K_po,
-        K_io: d.observer.K_io,
-        T_f: d.observer.T_f,
+        K_pt: gains.K_pt,
+        K_it: gains.K_it,
+        K_ps: gains.K_ps,
+        K_is: gains.K_is,
+        K_po: observer.K_po,
+        K_io: observer.K_io,
+        T_f: observer.T_f,
         // Song's filter with the PI observer's bandwidth (docs/model.md §4: ω_f = 1/T_f = 66.7 rad/s)
-        omega_f: 1.0 / d.observer.T_f,
+        omega_f: 1.0 / observer.T_f,
         R_u0: p.R_u0,
         R_r0: p.R_r0,
         h: p.h,
         R_core: p.R_core,
         J_fix_u: p.J_fix_u,
+        J_fix_r: p.J_fix_r,
         rho: p.rho,
         w: p.w,
         K_u: p.K_u,

@@ -18,7 +18,8 @@
 //! start of the experiment.
 
 use crate::control::{
-    Controller, ControllerInputs, ControllerOutputs, ControllerParams, ControllerState, TENSION_REF_DEFAULT,
+    Controller, ControllerInputs, ControllerOutputs, ControllerParams, ControllerState, FrictionEstimate,
+    TENSION_REF_DEFAULT,
 };
 use crate::fmi2::{self, concat, param_rows, Model, ModelError, ModelInfo, Values, VarDef, Variability};
 use crate::params::ParamSet;
@@ -57,6 +58,8 @@ var_table! {
         R_r_est: Real = real_output("m", D, "Online rewind radius estimate (30)").depends(&[V::theta_r.vr()]),
         v_ref: Real = real_output("m/s", D, "Surface speed reference of the start-up profile"),
         J_u_est: Real = real_output("kg.m2", D, "Online unwind inertia estimate J(R_u_est)").depends(&[V::theta_u.vr()]),
+        b_est: Real = real_output("N.m.s/rad", D, "Bearing friction the observer uses: b_hat, or its online estimate (friction_adaptation)"),
+        C_est: Real = real_output("N.m", D, "Coulomb friction the observer uses: C_hat, or its online estimate (friction_adaptation)"),
     }
 }
 
@@ -174,6 +177,8 @@ impl Model for TensionController {
             (V::R_r_est, o.R_r_est),
             (V::v_ref, o.v_ref),
             (V::J_u_est, o.J_u_est),
+            (V::b_est, o.b_est),
+            (V::C_est, o.C_est),
         ] {
             v.set_real(h, x);
         }
@@ -192,14 +197,18 @@ impl Model for TensionController {
         Ok(())
     }
 
-    fn do_step(&mut self, v: &Values, t: f64, h: f64, _events: &mut Vec<String>) -> Result<(), ModelError> {
+    fn do_step(&mut self, v: &Values, t: f64, h: f64, events: &mut Vec<String>) -> Result<(), ModelError> {
         let inputs = inputs_from(v);
         let end = t + h - SAMPLE_RTOL * self.ts();
         // bounded by check_step: at most MAX_SAMPLES_PER_CALL iterations
         while self.t_of(self.next_k) < end {
             let k = self.next_k;
+            let before = self.ctrl.friction_estimate().copied();
             self.held = self.ctrl.sample(k, &inputs);
             self.next_k += 1;
+            if let (Some(a), Some(b)) = (before, self.ctrl.friction_estimate()) {
+                friction_events(a, b, self.t_of(k), events);
+            }
         }
         Ok(())
     }
@@ -228,6 +237,25 @@ impl Model for TensionController {
         let t = self.t_of(self.next_k) - self.start_time;
         self.ctrl.retune(params_from(values)?, t)?;
         Ok(())
+    }
+}
+
+/// The friction adaptation's events: learning starts or stops (both rolls slide or not), the
+/// estimates come into use.
+fn friction_events(a: FrictionEstimate, b: &FrictionEstimate, t: f64, events: &mut Vec<String>) {
+    if a.in_use != b.in_use {
+        events.push(format!(
+            "t = {t:.3} s: friction estimates in use by the observer: b = {:.4e} N.m.s/rad, C = {:.4e} N.m",
+            b.theta[0], b.theta[1]
+        ));
+    }
+    if (a.sliding > 0) != (b.sliding > 0) {
+        let what = if b.sliding > 0 {
+            "both rolls slide: friction adaptation learns"
+        } else {
+            "a roll is at rest: friction adaptation paused"
+        };
+        events.push(format!("t = {t:.3} s: {what} (b = {:.4e}, C = {:.4e})", b.theta[0], b.theta[1]));
     }
 }
 
