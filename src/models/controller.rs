@@ -362,4 +362,40 @@ mod tests {
         }
         assert_eq!(host.get_real(&["u_u", "u_r", "tension_est"]), other.get_real(&["u_u", "u_r", "tension_est"]));
     }
+
+    /// Case 5's estimates are part of the FMU state: they survive serialization bit for bit.
+    #[test]
+    fn friction_estimates_round_trip_through_a_serialized_state() {
+        let idx = |n: &str| VARS.iter().position(|d| d.name == n).unwrap();
+        let mut values = Values::from_table(&VARS);
+        values.put(idx("friction_adaptation"), crate::fmi2::Value::Boolean(true));
+        values.put(idx("b_hat"), crate::fmi2::Value::Real(0.0));
+        values.put(idx("C_hat"), crate::fmi2::Value::Real(0.0));
+        let mut m = TensionController::setup(&values, 0.0).unwrap();
+        let mut v = values.clone();
+        for k in 0..3000u64 {
+            let t = k as f64 * 1e-3;
+            v.set_real(V::omega_u, 5.0 + 20.0 * t);
+            v.set_real(V::omega_r, 14.0 + 56.0 * t);
+            m.do_step(&v, t, 1e-3, &mut Vec::new()).unwrap();
+        }
+        let st = m.state();
+        let f = st.ctrl.friction.expect("an estimator");
+        assert!(f.sliding > 0 && f.theta != [0.0, 0.0], "it learnt something: {f:?}");
+        let host = TestHost::<TensionController>::initialized();
+        let buf = craft_state::<TensionController>(Phase::StepComplete, 3.0, 0.0, v, Some(st));
+        assert_eq!(host.restore(&buf), OK, "{:?}", my_log());
+        let other = TestHost::<TensionController>::initialized();
+        assert_eq!(other.restore(&host.serialize()), OK);
+        for h in [&host, &other] {
+            assert_eq!(h.do_step(3.0, 1e-3), OK);
+        }
+        let names = ["b_est", "C_est", "u_u"];
+        assert_eq!(host.get_real(&names), other.get_real(&names));
+        // a state whose estimator does not fit friction_adaptation is refused
+        let mut no = m.state();
+        no.ctrl.friction = None;
+        let buf = craft_state::<TensionController>(Phase::StepComplete, 3.0, 0.0, values, Some(no));
+        assert_eq!(host.restore(&buf), ERROR);
+    }
 }
