@@ -7,36 +7,25 @@
 //! * [`numerics`]: RK4 and eigenvalues, shared by plant, controller and design.
 //! * [`fmi2`]: the generic FMI 2.0 Co-Simulation export layer every FMU sits on.
 //! * [`models`]: the bindings of plant and controller to the export layer (variable tables).
+//! * [`sim`]: the two coupled directly in plain Rust, as the FMUs are coupled.
 //! * `design` and `package` (feature `tools`, on by default): the Section IV design tool and
 //!   the FMU packager, used by the `webtension` command; never part of an FMU binary.
 //!
-//! The physics and the controller are plain Rust. A closed loop without any FMI, the paper's
-//! Case 4 start-up at 0.5 kgf with the controller sampled every 1 ms:
+//! The physics and the controller are plain Rust. The paper's Case 4 start-up at 0.5 kgf, the
+//! controller sampled every 1 ms, without any FMI:
 //!
 //! ```
-//! use webtension::control::{Controller, ControllerInputs, ControllerParams};
-//! use webtension::plant::{Plant, PlantParams};
+//! use webtension::control::ControllerParams;
+//! use webtension::plant::PlantParams;
+//! use webtension::sim::ClosedLoop;
 //!
 //! let t_ref = 0.5 * webtension::G0; // 4.903 N
-//! // docs/model.md §5: with C_hat = C_s the plant starts at t_ref, the unwind on the verge of slip
-//! let mut plant = Plant::new(PlantParams { tension_0: t_ref, ..PlantParams::default() }).unwrap();
-//! let mut ctrl = Controller::new(ControllerParams::case(4).unwrap()).unwrap();
-//! let inputs = |plant: &Plant| {
-//!     let y = plant.outputs();
-//!     ControllerInputs {
-//!         omega_u: y.omega_u, omega_r: y.omega_r, theta_u: y.theta_u, theta_r: y.theta_r,
-//!         tension_meas: y.tension, tension_ref: t_ref,
-//!     }
-//! };
-//! ctrl.initialize(&inputs(&plant));
-//! for k in 0..10_000 {
-//!     let u = inputs(&plant);
-//!     let out = ctrl.outputs(k, &u);
-//!     ctrl.sample(k, &u);
-//!     plant.advance(out.u_u, out.u_r, 1e-3).unwrap();
+//! let mut run = ClosedLoop::startup(PlantParams::default(), ControllerParams::case(4).unwrap(), t_ref).unwrap();
+//! while run.time() < 9.9 {
+//!     run.step().unwrap();
 //! }
-//! let t_kgf = plant.outputs().tension / webtension::G0;
-//! assert!((t_kgf - 0.509).abs() < 0.002, "{t_kgf}"); // docs/model.md §5: 0.509 kgf at 9.9-10 s
+//! let t_kgf = run.plant.outputs().tension / webtension::G0;
+//! assert!((t_kgf - 0.509).abs() < 0.002, "{t_kgf}"); // docs/model.md §5.4: 0.509 kgf at 9.9 s
 //! ```
 #![allow(non_snake_case)]
 #![deny(unsafe_op_in_unsafe_fn)]
@@ -53,6 +42,7 @@ pub mod numerics;
 pub mod package;
 pub mod params;
 pub mod plant;
+pub mod sim;
 
 #[doc(hidden)]
 pub use fmi_sys as __fmi_sys;

@@ -227,19 +227,7 @@ fn ssv_holds_the_designed_controller_parameters() {
 fn adaptation_defaults_are_the_designed_tuning() {
     let d = design(&DesignConfig::default()).unwrap();
     let a = &d.adaptation;
-    let c = webtension::control::ControllerParams::default();
-    for (name, designed, default) in [
-        ("adapt_tau", a.tau, c.adapt_tau),
-        ("adapt_sigma", a.sigma, c.adapt_sigma),
-        ("adapt_drift_b", a.drift_b, c.adapt_drift_b),
-        ("adapt_drift_C", a.drift_C, c.adapt_drift_C),
-        ("adapt_sd_b0", a.sd_b0, c.adapt_sd_b0),
-        ("adapt_sd_C0", a.sd_C0, c.adapt_sd_C0),
-        ("adapt_omega_min", a.omega_min, c.adapt_omega_min),
-        ("adapt_excitation", a.excitation, c.adapt_excitation),
-    ] {
-        assert_eq!(designed, default, "{name}");
-    }
+    assert_eq!(a.tuning, webtension::control::ControllerParams::default().friction_tuning());
     // the ramp separates b from C, the steady speed does not
     assert!(
         a.correlation_ramp < 0.99 && a.correlation_steady > 0.999,
@@ -247,8 +235,8 @@ fn adaptation_defaults_are_the_designed_tuning() {
         a.correlation_ramp,
         a.correlation_steady
     );
-    assert!(a.excitation_ramp_min > a.excitation && a.excitation > a.excitation_steady_max);
+    assert!(a.excitation_ramp_min > a.tuning.excitation && a.tuning.excitation > a.excitation_steady_max);
     assert!(a.in_use_at.is_some_and(|t| t > 2.0 && t < 4.0), "{:?}", a.in_use_at);
     assert!(a.b_error.abs() < 0.1 && a.C_error.abs() < 0.1, "{} {}", a.b_error, a.C_error);
-    assert!(a.residual_rms < 1e-3 * a.sigma, "noise-free residual {}", a.residual_rms);
+    assert!(a.residual_rms < 1e-3 * a.tuning.sigma, "noise-free residual {}", a.residual_rms);
 }

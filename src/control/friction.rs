@@ -35,7 +35,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Tuning of the friction estimator (parameters `adapt_*` of the controller).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrictionTuning {
     /// Regressor filter time constant τ \[s\].
     pub tau: f64,

@@ -746,37 +746,8 @@ fn controller_state_round_trips_through_from_state() {
 
 /// Tension in kgf at 1.9, 4.5, 6.9, 9.9 s.
 fn closed_loop(p: ControllerParams) -> [f64; 4] {
-    let C_hat = p.C_hat;
-    let lc = p.feedback == Feedback::LoadCell;
-    let mut c = Controller::new(p).unwrap();
-    let t0 = if lc { T_REF } else { T_REF + (C_FRICTION - C_hat) / 0.035 };
-    let mut plant =
-        crate::plant::Plant::new(crate::plant::PlantParams { tension_0: t0, ..Default::default() }).unwrap();
-    let read = |pl: &crate::plant::Plant| {
-        let y = pl.outputs();
-        ControllerInputs {
-            omega_u: y.omega_u,
-            omega_r: y.omega_r,
-            theta_u: y.theta_u,
-            theta_r: y.theta_r,
-            tension_meas: y.tension,
-            tension_ref: T_REF,
-        }
-    };
-    c.initialize(&read(&plant));
-    let mut out = [0.0; 4];
-    for k in 0..10_000u64 {
-        for (i, kk) in [1900u64, 4500, 6900, 9900].iter().enumerate() {
-            if k == *kk {
-                out[i] = plant.outputs().tension / G0;
-            }
-        }
-        let inp = read(&plant);
-        let y = c.outputs(k, &inp);
-        c.sample(k, &inp);
-        plant.advance(y.u_u, y.u_r, 1e-3).unwrap();
-    }
-    out
+    let run = run_loop(p, 10_000, |_, _| {});
+    [1900, 4500, 6900, 9900].map(|k| run[k].1 / G0)
 }
 
 #[test]
@@ -868,38 +839,21 @@ fn a_retuned_speed_profile_continues_its_ramp() {
 }
 
 /// A closed loop of `p` with the plant of crate::plant at 0.5 kgf, started as docs/model.md §5
-/// says, for `n` samples; `change(k, plant)` may retune the plant. Returns (t, tension,
-/// controller outputs) every sample.
+/// says ([`crate::sim::ClosedLoop`]), for `n` samples; `change(k, plant)` may retune the plant.
+/// Returns (t, tension, controller outputs) at every sample.
 fn run_loop(
     p: ControllerParams,
     n: u64,
     mut change: impl FnMut(u64, &mut crate::plant::Plant),
 ) -> Vec<(f64, f64, ControllerOutputs)> {
-    let t0 = if p.feedback == Feedback::LoadCell { T_REF } else { T_REF + (C_FRICTION - p.C_hat) / 0.035 };
-    let mut c = Controller::new(p).unwrap();
-    let mut plant =
-        crate::plant::Plant::new(crate::plant::PlantParams { tension_0: t0, ..Default::default() }).unwrap();
-    let read = |pl: &crate::plant::Plant| {
-        let y = pl.outputs();
-        ControllerInputs {
-            omega_u: y.omega_u,
-            omega_r: y.omega_r,
-            theta_u: y.theta_u,
-            theta_r: y.theta_r,
-            tension_meas: y.tension,
-            tension_ref: T_REF,
-        }
-    };
-    c.initialize(&read(&plant));
-    let mut out = Vec::with_capacity(n as usize);
-    for k in 0..n {
-        change(k, &mut plant);
-        let inp = read(&plant);
-        let y = c.sample(k, &inp);
-        out.push((k as f64 * 1e-3, plant.outputs().tension, y));
-        plant.advance(y.u_u, y.u_r, 1e-3).unwrap();
-    }
-    out
+    let mut run = crate::sim::ClosedLoop::startup(Default::default(), p, T_REF).unwrap();
+    (0..n)
+        .map(|k| {
+            change(k, &mut run.plant);
+            let (t, tension) = (run.time(), run.plant.outputs().tension);
+            (t, tension, run.step().unwrap())
+        })
+        .collect()
 }
 
 fn max_dev(run: &[(f64, f64, ControllerOutputs)], t0: f64, t1: f64) -> f64 {

@@ -23,8 +23,9 @@
 //! controller's defaults are these rounded values for the default line (a test checks it).
 
 use super::params::DesignConfig;
-use crate::control::{Controller, ControllerInputs, ControllerParams, FrictionTuning};
-use crate::plant::{Plant, PlantParams};
+use crate::control::{ControllerParams, FrictionTuning};
+use crate::plant::PlantParams;
+use crate::sim::ClosedLoop;
 use serde::{Deserialize, Serialize};
 
 /// What the tuning rules take (docs/model.md §6).
@@ -63,22 +64,8 @@ impl Default for AdaptationSpec {
 /// The designed tuning and the simulated start-up that justifies it.
 #[derive(Debug, Clone, Serialize)]
 pub struct AdaptationDesign {
-    /// `adapt_tau` \[s\].
-    pub tau: f64,
-    /// `adapt_sigma` \[N m\].
-    pub sigma: f64,
-    /// `adapt_drift_b` \[N m s/rad/√s\].
-    pub drift_b: f64,
-    /// `adapt_drift_C` \[N m/√s\].
-    pub drift_C: f64,
-    /// `adapt_sd_b0` \[N m s/rad\].
-    pub sd_b0: f64,
-    /// `adapt_sd_C0` \[N m\].
-    pub sd_C0: f64,
-    /// `adapt_omega_min` \[rad/s\].
-    pub omega_min: f64,
-    /// `adapt_excitation` \[1\].
-    pub excitation: f64,
+    /// The tuning: the controller's `adapt_*` parameters.
+    pub tuning: FrictionTuning,
     /// Smallest relative change of `φ₁` within `50 τ` on the ramp, and largest at steady speed.
     pub excitation_ramp_min: f64,
     /// See `excitation_ramp_min`.
@@ -102,22 +89,6 @@ pub struct AdaptationDesign {
     pub C_error: f64,
     /// (t, b̂, Ĉ) every 50 ms of the simulated start-up (for the report's plot).
     pub history: Vec<(f64, f64, f64)>,
-}
-
-impl AdaptationDesign {
-    /// The tuning as the controller takes it.
-    pub fn tuning(&self) -> FrictionTuning {
-        FrictionTuning {
-            tau: self.tau,
-            sigma: self.sigma,
-            drift_b: self.drift_b,
-            drift_C: self.drift_C,
-            sd_b0: self.sd_b0,
-            sd_C0: self.sd_C0,
-            omega_min: self.omega_min,
-            excitation: self.excitation,
-        }
-    }
 }
 
 /// `x` rounded to `digits` significant digits.
@@ -167,14 +138,7 @@ pub fn design_adaptation(cfg: &DesignConfig, base: &ControllerParams) -> Result<
     let run = simulate(cfg, &tuned)?;
     let (b_end, C_end) = run.at_ramp_end;
     Ok(AdaptationDesign {
-        tau,
-        sigma,
-        drift_b,
-        drift_C,
-        sd_b0: tuned.adapt_sd_b0,
-        sd_C0: tuned.adapt_sd_C0,
-        omega_min,
-        excitation,
+        tuning: tuned.friction_tuning(),
         excitation_ramp_min: first.x_ramp_min,
         excitation_steady_max: first.x_steady_max,
         residual_rms: run.residual_rms,
@@ -209,22 +173,7 @@ fn correlation(a: &[f64], b: &[f64]) -> f64 {
 /// The Case 5 start-up of docs/model.md §5-§6 on the design's plant, with `c` as controller.
 fn simulate(cfg: &DesignConfig, c: &ControllerParams) -> Result<Run, String> {
     let p: &PlantParams = &cfg.plant;
-    let t_ref = cfg.tension_ref;
-    // Case 5 starts like Case 1: C_hat = 0, so the plant starts C_s/R_u0 above t_ref
-    let mut plant = Plant::new(PlantParams { tension_0: t_ref + p.C_su / p.R_u0, ..p.clone() })?;
-    let mut ctrl = Controller::new(c.clone())?;
-    let read = |pl: &Plant| {
-        let y = pl.outputs();
-        ControllerInputs {
-            omega_u: y.omega_u,
-            omega_r: y.omega_r,
-            theta_u: y.theta_u,
-            theta_r: y.theta_r,
-            tension_meas: y.tension,
-            tension_ref: t_ref,
-        }
-    };
-    ctrl.initialize(&read(&plant));
+    let mut run = ClosedLoop::startup(p.clone(), c.clone(), cfg.tension_ref)?;
     let profile = c.speed_profile();
     let (ramp_start, ramp_end) = (profile.t_hold, profile.ramp_end());
     let n = (cfg.startup.t_end / c.sample_period).round() as u64;
@@ -236,9 +185,8 @@ fn simulate(cfg: &DesignConfig, c: &ControllerParams) -> Result<Run, String> {
     let mut history = Vec::new();
     for k in 0..n {
         let t = k as f64 * c.sample_period;
-        let u = ctrl.sample(k, &read(&plant));
-        plant.advance(u.u_u, u.u_r, c.sample_period).map_err(|e| format!("Case 5 start-up at t = {t:.3} s: {e}"))?;
-        let f = ctrl.friction_estimate().ok_or("the controller has no friction estimator")?;
+        let u = run.step().map_err(|e| format!("Case 5 start-up {e}"))?;
+        let f = run.controller.friction_estimate().ok_or("the controller has no friction estimator")?;
         if f.in_use && in_use_at.is_none() {
             in_use_at = Some(t);
         }

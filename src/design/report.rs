@@ -129,16 +129,17 @@ pub fn text(d: &Design, friction: Option<&FrictionId>) -> String {
     );
 
     let a = &d.adaptation;
+    let at = &a.tuning;
     let _ = writeln!(out, "\n== Online friction identification, Case 5 (docs/model.md §6) ==");
     let _ = writeln!(
         out,
         "regressor filter τ = {} s (20 T_s; τ_o = {:.3} s); equation error σ = {:.1e} N m (1 % of b ω_u + C at V̄_r; noise-free residual {:.1e} N m)",
-        a.tau, ob.tau_o, a.sigma, a.residual_rms
+        at.tau, ob.tau_o, at.sigma, a.residual_rms
     );
     let _ = writeln!(
         out,
         "drift: C {:.2e} N m/√s (followed with a 0.2 s time constant at steady speed), b {:.1e} N m s/rad/√s (a tenth in 100 s); priors 2 b = {:.3e}, 2 C = {:.4e}; slides above {} rad/s",
-        a.drift_C, a.drift_b, a.sd_b0, a.sd_C0, a.omega_min
+        at.drift_C, at.drift_b, at.sd_b0, at.sd_C0, at.omega_min
     );
     let _ = writeln!(
         out,
@@ -148,7 +149,7 @@ pub fn text(d: &Design, friction: Option<&FrictionId>) -> String {
     let _ = writeln!(
         out,
         "excitation threshold {} (geometric mean of the ramp's smallest relative change of φ₁, {:.3}, and the steady speed's largest, {:.3}): below it only C is updated",
-        a.excitation, a.excitation_ramp_min, a.excitation_steady_max
+        at.excitation, a.excitation_ramp_min, a.excitation_steady_max
     );
     let _ = writeln!(
         out,

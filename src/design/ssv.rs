@@ -18,7 +18,7 @@ use crate::params::{ParamSet, Scalar};
 /// The controller parameters the design produces (Case 4 observer settings, and the tuning of
 /// the online friction identification for Case 5).
 pub fn controller_params(d: &Design) -> ControllerParams {
-    let a = &d.adaptation;
+    let a = &d.adaptation.tuning;
     ControllerParams {
         adapt_tau: a.tau,
         adapt_sigma: a.sigma,

@@ -3,7 +3,7 @@
 
 use super::abi;
 use super::testutil::{my_log, TestHost, ERROR, OK};
-use super::{instance_magic, Model, ModelError, ModelInfo, Values, VarDef, Variability};
+use super::{instance_magic, Model, ModelError, ModelInfo, Phase, Values, VarDef, Variability};
 use fmi_sys::fmi2 as sys;
 
 crate::var_table! {
@@ -60,23 +60,13 @@ impl Model for Toy {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum State {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    Terminated,
-    Error,
-    Fatal,
-}
-
-const STATES: [State; 6] = [
-    State::Instantiated,
-    State::InitializationMode,
-    State::StepComplete,
-    State::Terminated,
-    State::Error,
-    State::Fatal,
+const STATES: [Phase; 6] = [
+    Phase::Instantiated,
+    Phase::InitializationMode,
+    Phase::StepComplete,
+    Phase::Terminated,
+    Phase::Error,
+    Phase::Fatal,
 ];
 
 /// A toy instance in a given state of the state machine.
@@ -91,11 +81,11 @@ impl std::ops::Deref for Host {
 
 impl Host {
     /// A toy instance brought into `state` through the calls a master makes.
-    fn new(state: State) -> Host {
-        if state == State::Instantiated {
+    fn new(state: Phase) -> Host {
+        if state == Phase::Instantiated {
             return Host(TestHost::new());
         }
-        if state == State::InitializationMode {
+        if state == Phase::InitializationMode {
             let h = TestHost::<Toy>::new();
             // SAFETY: a live toy instance; FMI 2.0 calling sequence.
             unsafe {
@@ -107,12 +97,12 @@ impl Host {
         let h = Host(TestHost::initialized());
         match state {
             // SAFETY: a live toy instance.
-            State::Terminated => assert_eq!(unsafe { abi::terminate::<Toy>(h.c) }, OK),
-            State::Error => {
+            Phase::Terminated => assert_eq!(unsafe { abi::terminate::<Toy>(h.c) }, OK),
+            Phase::Error => {
                 h.set_x(-1.0);
                 assert_eq!(h.do_step(0.0, 0.1), ERROR);
             }
-            State::Fatal => {
+            Phase::Fatal => {
                 h.set_x(2.0);
                 assert_eq!(h.do_step(0.0, 0.1), sys::fmi2Status_fmi2Fatal);
             }
@@ -130,9 +120,9 @@ type Call = fn(&Host) -> sys::fmi2Status;
 
 /// The functions with their FMI names and the states in which they are allowed.
 #[allow(clippy::undocumented_unsafe_blocks)] // one SAFETY comment for all closures, below
-fn calls() -> Vec<(&'static str, Call, &'static [State])> {
-    use State::*;
-    const ALL_BUT_FATAL: &[State] = &[Instantiated, InitializationMode, StepComplete, Terminated, Error];
+fn calls() -> Vec<(&'static str, Call, &'static [Phase])> {
+    use Phase::*;
+    const ALL_BUT_FATAL: &[Phase] = &[Instantiated, InitializationMode, StepComplete, Terminated, Error];
     // SAFETY (every closure): `h.c` is a live toy instance and every pointer argument points to
     // a local array of the length passed.
     vec![
@@ -200,7 +190,7 @@ fn every_function_in_every_state_is_allowed_or_refused_with_its_message() {
                 assert_eq!(s, OK, "{name} in {state:?} must be allowed; log: {new:?}");
             } else {
                 assert_eq!(s, ERROR, "{name} in {state:?} must be refused");
-                let why = if state == State::Fatal {
+                let why = if state == Phase::Fatal {
                     "state Fatal".to_string()
                 } else if allowed.is_empty() {
                     "not supported".to_string()
@@ -218,7 +208,7 @@ fn every_function_in_every_state_is_allowed_or_refused_with_its_message() {
 
 #[test]
 fn a_handle_of_another_model_or_no_instance_is_refused_without_use() {
-    let host = Host::new(State::StepComplete);
+    let host = Host::new(Phase::StepComplete);
     // a buffer that is not an instance (its first word is not the magic)
     let mut junk = [0u64; 64];
     let bogus = junk.as_mut_ptr() as sys::fmi2Component;
@@ -238,7 +228,7 @@ fn a_handle_of_another_model_or_no_instance_is_refused_without_use() {
 
 #[test]
 fn rejected_sets_change_nothing() {
-    let host = Host::new(State::StepComplete);
+    let host = Host::new(Phase::StepComplete);
     assert_eq!(host.set_x(0.25), OK);
     let vr = [V::x.vr() as u32, 99];
     // SAFETY: arrays of two elements.
@@ -253,7 +243,7 @@ fn rejected_sets_change_nothing() {
 
 #[test]
 fn time_checks_are_tied_to_the_step_and_the_resolution_of_the_time() {
-    let host = Host::new(State::Instantiated);
+    let host = Host::new(Phase::Instantiated);
     // SAFETY: a live toy instance; FMI 2.0 calling sequence.
     unsafe {
         assert_eq!(abi::setup_experiment::<Toy>(host.c, 0, 0.0, 1e17, 0, 0.0), OK);
@@ -264,7 +254,7 @@ fn time_checks_are_tied_to_the_step_and_the_resolution_of_the_time() {
         assert!(my_log().iter().any(|m| m.contains("does not advance the time")));
         assert_eq!(abi::do_step::<Toy>(host.c, 1e17, 64.0, 1), OK);
     }
-    let host = Host::new(State::Instantiated);
+    let host = Host::new(Phase::Instantiated);
     // SAFETY: as above.
     unsafe {
         assert_eq!(abi::setup_experiment::<Toy>(host.c, 0, 0.0, 1e6, 0, 0.0), OK);
@@ -277,4 +267,43 @@ fn time_checks_are_tied_to_the_step_and_the_resolution_of_the_time() {
         let t = 1e6 + 2.0 * (f64::from_bits(1e6f64.to_bits() + 1) - 1e6);
         assert_eq!(abi::do_step::<Toy>(host.c, t, 1e-3, 1), OK);
     }
+}
+
+/// A panic inside a model becomes fmi2Fatal with a log line naming the function and the panic;
+/// the instance then refuses everything but fmi2FreeInstance.
+#[test]
+fn a_panic_becomes_fmi2fatal_and_the_instance_is_dead() {
+    let h = Host::new(Phase::StepComplete);
+    assert_eq!(h.set_x(2.0), OK);
+    assert_eq!(h.do_step(0.0, 0.1), sys::fmi2Status_fmi2Fatal);
+    assert!(my_log().iter().any(|m| m.contains("fmi2DoStep") && m.contains("x > 1")));
+    let (s, _) = h.get_real(&["y"]);
+    assert_eq!(s, ERROR);
+    // SAFETY: a live toy instance.
+    assert_eq!(unsafe { abi::reset::<Toy>(h.c) }, ERROR);
+    assert!(my_log().iter().any(|m| m.contains("state Fatal")));
+}
+
+/// Run in a child process (so its stderr can be read): the FMU's panic leaves stderr silent,
+/// while a panic outside an FMU call still reaches the previous (default) hook.
+#[test]
+fn panics_inside_fmu_calls_never_reach_stderr() {
+    const NAME: &str = "fmi2::tests::panics_inside_fmu_calls_never_reach_stderr";
+    if std::env::var("PANIC_CHILD").is_ok() {
+        let h = Host::new(Phase::StepComplete);
+        h.set_x(2.0);
+        assert_eq!(h.do_step(0.0, 0.1), sys::fmi2Status_fmi2Fatal);
+        let _ = std::panic::catch_unwind(|| panic!("a panic outside the FMU"));
+        return;
+    }
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", NAME, "--nocapture", "--test-threads=1"])
+        .env("PANIC_CHILD", "1")
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "child failed: {stderr}");
+    assert!(!stderr.contains("x > 1"), "the FMU's panic reached stderr:\n{stderr}");
+    assert!(stderr.contains("a panic outside the FMU"), "the previous hook no longer reports panics:\n{stderr}");
 }
