@@ -10,15 +10,11 @@ separate instrumented run, since timing each call costs a little itself).
 
 import argparse
 import statistics
-import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-
-from harness.scenarios import RECORD, Scenario  # noqa: E402
-from harness.simulation import make_system  # noqa: E402
-from harness.study import ensure_fmus  # noqa: E402
+from webtension_cosim.scenarios import RECORD, Scenario
+from webtension_cosim.simulation import make_system
+from webtension_cosim.study import ensure_fmus
 
 
 def one_run(fmus, sc, profile):
@@ -47,11 +43,15 @@ def main():
     share = statistics.median(f / w for w, f in prof)
     best, med = min(walls), statistics.median(walls)
     print(f"start-up {sc.label()}, {sc.stop_time:g} s simulated, {n_steps} communication steps, 2 FMUs")
-    print(f"wall time: best {best * 1e3:.0f} ms, median {med * 1e3:.0f} ms over {args.repeat} runs "
-          f"({med / n_steps * 1e6:.1f} us per communication step, real-time factor {sc.stop_time / med:.0f}x)")
-    print(f"inside the FMUs: {share * 100:.0f} % of the wall time "
-          f"(instrumented runs: median {statistics.median(w for w, _ in prof) * 1e3:.0f} ms); "
-          f"the rest is the Python master loop")
+    print(
+        f"wall time: best {best * 1e3:.0f} ms, median {med * 1e3:.0f} ms over {args.repeat} runs "
+        f"({med / n_steps * 1e6:.1f} us per communication step, real-time factor {sc.stop_time / med:.0f}x)"
+    )
+    print(
+        f"inside the FMUs: {share * 100:.0f} % of the wall time "
+        f"(instrumented runs: median {statistics.median(w for w, _ in prof) * 1e3:.0f} ms); "
+        f"the rest is the Python master loop"
+    )
 
 
 if __name__ == "__main__":

@@ -12,9 +12,10 @@ import math
 import subprocess
 from pathlib import Path
 
-import control as ct
 import numpy as np
 import pytest
+
+import control as ct
 
 REPO = Path(__file__).resolve().parent.parent
 BIN = REPO / "target" / "release" / "webtension"
@@ -34,7 +35,9 @@ def design_run(tmp_path_factory):
     ssv = out / "controller.ssv"
     r = subprocess.run(
         [str(_binary()), "design", "--out", str(out), "--json", str(js), "--ssv", str(ssv), "--friction", "model"],
-        cwd=REPO, capture_output=True, text=True,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
     )
     assert r.returncode == 0, r.stderr
     return out, json.loads(js.read_text()), ssv, r.stdout
@@ -140,7 +143,7 @@ def test_margins_and_crossings_match_python_control(design_run, loop):
 
 def test_poles_of_the_loops_match_python_control(design_run):
     _, j, _, _ = design_run
-    for name, rep in _all_tfs(j["design"]).items():
+    for _name, rep in _all_tfs(j["design"]).items():
         p = np.sort_complex(ct.poles(_tf(rep)))
         mine = np.sort_complex(np.asarray([complex(*q) for q in rep["poles"]]))
         _close(mine, p)
@@ -148,8 +151,15 @@ def test_poles_of_the_loops_match_python_control(design_run):
 
 def test_report_plots_and_gains(design_run):
     out, j, ssv, stdout = design_run
-    for f in ("bode_tension.png", "bode_speed.png", "loop_tension.png", "loop_speed.png",
-              "roll_life_margins.png", "eccentricity.png", "friction_fit.png"):
+    for f in (
+        "bode_tension.png",
+        "bode_speed.png",
+        "loop_tension.png",
+        "loop_speed.png",
+        "roll_life_margins.png",
+        "eccentricity.png",
+        "friction_fit.png",
+    ):
         data = (out / f).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, f
     assert "no frequency has the required phase" in stdout
@@ -174,8 +184,8 @@ def _ssv_overrides(path):
 
 
 def test_written_parameter_file_gives_case_4(design_run, fmus):
-    from harness.scenarios import REFERENCE_KGF, REFERENCE_TIMES, REFERENCE_TOLERANCE_KGF, Scenario, to_kgf
-    from harness.simulation import simulate, value_at
+    from webtension_cosim.scenarios import REFERENCE_KGF, REFERENCE_TIMES, REFERENCE_TOLERANCE_KGF, Scenario, to_kgf
+    from webtension_cosim.simulation import simulate, value_at
 
     _, j, ssv, _ = design_run
     overrides = _ssv_overrides(ssv)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from harness.scenarios import RECORD, Scenario
-from harness.simulation import make_system
+from webtension_cosim.scenarios import RECORD, Scenario
+from webtension_cosim.simulation import make_system
 
 
 def _run(fmus, scenario, stop):

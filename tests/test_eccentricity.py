@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from harness.scenarios import ECCENTRIC
-from harness.simulation import simulate, window
+from webtension_cosim.scenarios import ECCENTRIC
+from webtension_cosim.simulation import simulate, window
 
 
 @pytest.fixture(scope="module")
@@ -38,5 +38,5 @@ def test_ripple_is_visible(runs):
     ripple = a["plant.tension"] - b["plant.tension"]
     assert np.ptp(ripple) > 0.01  # N: the disturbance shows in the tension
     # before the rolls move there is no ripple (the roll angle stays put)
-    rest_a, rest_b = window(ecc, 0.0, 1.9), window(round_roll, 0.0, 1.9)
+    rest_a = window(ecc, 0.0, 1.9)
     assert np.max(np.abs(rest_a["plant.theta_u"])) < 1e-6

@@ -9,8 +9,8 @@ for a difference of two tensions (each may be off by 0.01 kgf).
 import numpy as np
 import pytest
 
-from harness.scenarios import B_NOMINAL, C_NOMINAL, T_REF_DEFAULT, T_REF_KGF, Scenario, from_kgf, to_kgf
-from harness.simulation import simulate, value_at, window
+from webtension_cosim.scenarios import T_REF_DEFAULT, T_REF_KGF, Scenario, from_kgf, to_kgf
+from webtension_cosim.simulation import value_at, window
 
 TOL = from_kgf(0.01)  # N, the reference table's tolerance for a tension
 TOL_DIFF = 2 * TOL  # N, for a difference of two tensions
@@ -20,12 +20,12 @@ STEPS = [1e-3, 2e-3]
 R_U0, R_CORE, RHO, W, J_FIX = 0.035, 0.0125, 1390.0, 0.01775, 6.783e-4
 
 
-def run(fmus, case, step, t_ref=T_REF_DEFAULT):
-    return simulate(Scenario(case=case, t_ref=t_ref, step_size=step), *fmus)
+def run(sim, case, step, t_ref=T_REF_DEFAULT):
+    return sim(Scenario(case=case, t_ref=t_ref, step_size=step))
 
 
 def inertia(R):
-    return J_FIX + np.pi * RHO * W / 2 * (R ** 4 - R_CORE ** 4)
+    return J_FIX + np.pi * RHO * W / 2 * (R**4 - R_CORE**4)
 
 
 def mean_in(result, name, t0, t1):
@@ -34,22 +34,21 @@ def mean_in(result, name, t0, t1):
 
 @pytest.mark.parametrize("step", STEPS, ids=["1ms", "2ms"])
 class TestExpectations:
-
-    def test_e1_case1_coulomb_offset_at_rest(self, fmus, step):
+    def test_e1_case1_coulomb_offset_at_rest(self, sim, plant_info, step):
         """E1: Case 1 sits C/R_u0 ≈ 0.98 N (0.1 kgf) above t_ref during 0-2 s."""
-        r = window(run(fmus, "Case1", step), 0.0, 2.0 - step)
+        r = window(run(sim, "Case1", step), 0.0, 2.0 - step)
         offset = r["plant.tension"] - T_REF_DEFAULT
-        expected = C_NOMINAL / R_U0
+        expected = plant_info.start("C_u") / R_U0
         assert expected == pytest.approx(0.98, abs=0.005)
         assert np.max(np.abs(offset - expected)) <= TOL, (offset.min(), offset.max())
 
-    def test_e2_inertia_step_during_ramp(self, fmus, step):
+    def test_e2_inertia_step_during_ramp(self, sim, plant_info, step):
         """E2: without inertia compensation the ramp adds ≈ Jα/R (≈ 0.044 kgf); it vanishes after 7 s.
 
         The only difference between Case 3 and Case 4 is γ, so Case 3 − Case 4 is the
         inertia step; Jα/R is computed from the plant's own radius and speed.
         """
-        c3, c4 = run(fmus, "Case3", step), run(fmus, "Case4", step)
+        c3, c4 = run(sim, "Case3", step), run(sim, "Case4", step)
         d = c3["plant.tension"] - c4["plant.tension"]
         R = c4["plant.R_u"]
         alpha = np.gradient(c4["plant.omega_u"], c4["time"])
@@ -61,36 +60,36 @@ class TestExpectations:
         after = c4["time"] >= 8.0
         assert abs(np.mean(d[after])) <= TOL_DIFF
 
-    def test_e2_bearing_ramp_grows(self, fmus, step):
+    def test_e2_bearing_ramp_grows(self, sim, plant_info, step):
         """E2: bearing friction adds a growing ramp ≈ bω/R: Case 2 − Case 3 ≈ 0.13 kgf by 7 s."""
-        c2, c3 = run(fmus, "Case2", step), run(fmus, "Case3", step)
+        c2, c3 = run(sim, "Case2", step), run(sim, "Case3", step)
         diffs = [value_at(c2, "plant.tension", t) - value_at(c3, "plant.tension", t) for t in (3.0, 4.5, 6.0, 6.9)]
         assert diffs == sorted(diffs) and diffs[0] > 0, [to_kgf(x) for x in diffs]
         assert to_kgf(diffs[-1]) == pytest.approx(0.13, abs=to_kgf(TOL_DIFF))
 
-    def test_e3_coulomb_compensation(self, fmus, step):
+    def test_e3_coulomb_compensation(self, sim, plant_info, step):
         """E3: Case 2 removes the Coulomb offset; Case 1 − Case 2 is C/R_u all along."""
-        c1, c2 = run(fmus, "Case1", step), run(fmus, "Case2", step)
+        c1, c2 = run(sim, "Case1", step), run(sim, "Case2", step)
         rest = window(c2, 0.0, 2.0 - step)
         assert np.max(np.abs(rest["plant.tension"] - T_REF_DEFAULT)) <= TOL
         for t in (1.9, 4.5, 6.9, 9.9):
             offset = value_at(c1, "plant.tension", t) - value_at(c2, "plant.tension", t)
-            assert offset == pytest.approx(C_NOMINAL / value_at(c2, "plant.R_u", t), abs=TOL_DIFF), t
+            assert offset == pytest.approx(plant_info.start("C_u") / value_at(c2, "plant.R_u", t), abs=TOL_DIFF), t
 
-    def test_e3_bearing_compensation(self, fmus, step):
+    def test_e3_bearing_compensation(self, sim, plant_info, step):
         """E3: Case 3 also removes the bearing ramp: at full speed (bω/R ≈ 0.17 kgf) it equals Case 4."""
-        c2, c3, c4 = (run(fmus, c, step) for c in ("Case2", "Case3", "Case4"))
+        c2, c3, c4 = (run(sim, c, step) for c in ("Case2", "Case3", "Case4"))
         full = window(c4, 8.5, 10.0)
-        bearing = np.mean(B_NOMINAL * full["plant.omega_u"] / full["plant.R_u"])
+        bearing = np.mean(plant_info.start("b_u") * full["plant.omega_u"] / full["plant.R_u"])
         assert to_kgf(bearing) > 0.1  # what is being compensated is large
         d3 = mean_in(c3, "plant.tension", 8.5, 10.0) - mean_in(c4, "plant.tension", 8.5, 10.0)
         d2 = mean_in(c2, "plant.tension", 8.5, 10.0) - mean_in(c4, "plant.tension", 8.5, 10.0)
         assert abs(d3) <= TOL_DIFF
         assert d2 == pytest.approx(bearing, abs=TOL_DIFF)
 
-    def test_e4_case4_holds_reference(self, fmus, step):
+    def test_e4_case4_holds_reference(self, sim, plant_info, step):
         """E4: Case 4 within ±0.3 N most of the time; overshoot after 2 s, undershoot after 7 s."""
-        r = run(fmus, "Case4", step)
+        r = run(sim, "Case4", step)
         dev = r["plant.tension"] - T_REF_DEFAULT
         t = r["time"]
         inside = np.abs(dev) <= 0.3
@@ -105,27 +104,27 @@ class TestExpectations:
         assert np.max(dev[after_start]) > value_at(r, "plant.tension", 4.5) - T_REF_DEFAULT  # overshoot
         assert np.min(dev[after_end]) < 0.0  # undershoot below t_ref
 
-    def test_e5_case4_matches_load_cell(self, fmus, step):
+    def test_e5_case4_matches_load_cell(self, sim, plant_info, step):
         """E5: Case 4 against load-cell feedback: max |diff| ≤ 0.3 N, RMS ≤ 0.06 N over 0-10 s."""
-        c4, lc = run(fmus, "Case4", step), run(fmus, "LC", step)
+        c4, lc = run(sim, "Case4", step), run(sim, "LC", step)
         diff = c4["plant.tension"] - lc["plant.tension"]
         assert np.max(np.abs(diff)) <= 0.3
-        assert np.sqrt(np.mean(diff ** 2)) <= 0.06
+        assert np.sqrt(np.mean(diff**2)) <= 0.06
 
     @pytest.mark.parametrize("case", ["Case1", "Case2", "Case3", "Case4", "LC"])
-    def test_e6_deviation_independent_of_set_point(self, fmus, step, case):
+    def test_e6_deviation_independent_of_set_point(self, sim, plant_info, step, case):
         """E6: the deviation from t_ref is the same at 0.3, 0.5 and 0.8 kgf within 0.07 N."""
         devs = {}
         for t_kgf in T_REF_KGF:
             t_ref = from_kgf(t_kgf)
-            devs[t_kgf] = run(fmus, case, step, t_ref)["plant.tension"] - t_ref
+            devs[t_kgf] = run(sim, case, step, t_ref)["plant.tension"] - t_ref
         for t_kgf in (0.3, 0.8):
             worst = np.max(np.abs(devs[t_kgf] - devs[0.5]))
             assert worst <= 0.07, (t_kgf, worst)
 
-    def test_e7_speed_tracking(self, fmus, step):
+    def test_e7_speed_tracking(self, sim, plant_info, step):
         """E7: the rewind surface speed follows V_ref within 0.5 % after the ramp (Fig. 14)."""
-        r = run(fmus, "Case4", step)
+        r = run(sim, "Case4", step)
         after = window(r, 7.5, 10.0)
         assert np.all(np.abs(after["controller.v_ref"] - 3.5) <= 1e-9)  # the profile's final speed
         rel = np.abs(after["plant.v_r"] - after["controller.v_ref"]) / after["controller.v_ref"]

@@ -4,11 +4,11 @@ controller's FMU-level behaviour (bumpless start, saturation, step-size independ
 
 import math
 import shutil
-from ctypes import POINTER, byref, c_char, c_double, c_int, c_uint, c_void_p, cast
+from ctypes import byref, c_double
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description, simulate_fmu
+from fmpy import calloc, extract, free, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -18,7 +18,6 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
     fmi2FMUstate,
 )
-from fmpy import calloc, free
 from fmpy.validation import validate_fmu
 
 G0 = 9.80665
@@ -219,9 +218,7 @@ def test_non_settable_variables(plant):
 def test_nan_and_infinite_values_are_rejected_and_change_nothing(plant):
     plant.init(reals={"tension_0": 4.0}, inputs={"u_r": 0.4})
     plant.expect_error(plant.fmu.setReal, [plant.vr["u_u"]], [float("nan")], words=('"u_u"', "not a finite number"))
-    plant.expect_error(
-        plant.fmu.setReal, [plant.vr["u_r"], plant.vr["u_u"]], [1.0, float("inf")], words=('"u_u"',)
-    )
+    plant.expect_error(plant.fmu.setReal, [plant.vr["u_r"], plant.vr["u_u"]], [1.0, float("inf")], words=('"u_u"',))
     # the rejected call left u_r unchanged (all-or-nothing)
     assert plant.fmu.getReal([plant.vr["u_r"]])[0] == 0.4
 
@@ -380,7 +377,7 @@ def test_core_limit_is_an_fmi2Error_not_a_negative_radius(plant_fmu):
         # a nearly empty unwind roll, spun fast without web
         h.init(reals={"R_u0": 0.0126}, bools={"web_attached": True}, inputs={"u_u": 0.0, "u_r": 3.0})
         t, failed = 0.0, None
-        for i in range(20000):
+        for _i in range(20000):
             try:
                 h.fmu.doStep(t, 1e-3)
             except FMICallException as e:

@@ -1,14 +1,14 @@
 """The harness master itself: names from model descriptions, ordering, no delay, refusals."""
 
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
 
 import numpy as np
 import pytest
 
-from harness.master import MasterError, System
-from harness.scenarios import PLANT_CONTROLLER, RECORD, Scenario
-from harness.simulation import check_step_size, make_system, simulate
+from webtension_cosim.master import MasterError, System
+from webtension_cosim.scenarios import PLANT_CONTROLLER, RECORD, Scenario
+from webtension_cosim.simulation import check_step_size, make_system, simulate
 
 
 def test_order_follows_model_structure(fmus):

@@ -24,18 +24,17 @@ the rolls move at 2 s; it is checked from 5 s on (2 s + 2 τ_ol, τ_ol = 1.5 s).
 import numpy as np
 import pytest
 
-from harness.others import run_ecospy, run_fmpy_ssp, run_libcosim
-from harness.scenarios import Scenario
-from harness.simulation import simulate
-from harness.ssp import write_ssp
+from webtension_cosim.others import run_ecospy, run_fmpy_ssp, run_libcosim
+from webtension_cosim.scenarios import Scenario
+from webtension_cosim.ssp import write_ssp
 
 CASES = ["Case4", "LC"]
 ROUND_OFF = 1e-9  # N, same coupling scheme
 E5_MAX, E5_RMS = 0.3, 0.06  # N, MODEL.md §5 E5
 
 
-def harness(fmus, case, **coupling):
-    return simulate(Scenario(case=case), *fmus, **coupling)
+def harness(sim, fmus, case, **coupling):
+    return sim(Scenario(case=case), *fmus, **coupling)
 
 
 def difference(theirs, ours, t_from=0.0, name="plant.tension"):
@@ -43,38 +42,38 @@ def difference(theirs, ours, t_from=0.0, name="plant.tension"):
     idx = np.round(theirs["time"] / 1e-3).astype(int)
     np.testing.assert_allclose(ours["time"][idx], theirs["time"], rtol=0, atol=1e-9)
     d = (theirs[name] - ours[name][idx])[theirs["time"] >= t_from - 1e-9]
-    return float(np.max(np.abs(d))), float(np.sqrt(np.mean(d ** 2)))
+    return float(np.max(np.abs(d))), float(np.sqrt(np.mean(d**2)))
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_libcosim(ssp_file, fmus, case):
+def test_libcosim(ssp_file, fmus, case, sim):
     theirs = run_libcosim(ssp_file, case)
     assert len(theirs) == 10000 and theirs["time"][-1] == pytest.approx(10.0)
-    assert difference(theirs, harness(fmus, case, scheme="jacobi"))[0] <= ROUND_OFF
-    worst, rms = difference(theirs, harness(fmus, case))
+    assert difference(theirs, harness(sim, fmus, case, scheme="jacobi"))[0] <= ROUND_OFF
+    worst, rms = difference(theirs, harness(sim, fmus, case))
     assert worst <= E5_MAX and rms <= E5_RMS, (worst, rms)
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_ecospy(fmus, case):
+def test_ecospy(fmus, case, sim):
     theirs = run_ecospy(*fmus, case=case)
     assert len(theirs) == 10001
-    assert difference(theirs, harness(fmus, case, scheme="jacobi"))[0] <= ROUND_OFF
-    worst, rms = difference(theirs, harness(fmus, case))
+    assert difference(theirs, harness(sim, fmus, case, scheme="jacobi"))[0] <= ROUND_OFF
+    worst, rms = difference(theirs, harness(sim, fmus, case))
     assert worst <= E5_MAX and rms <= E5_RMS, (worst, rms)
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_fmpy_ssp(ssp_file, fmus, case):
+def test_fmpy_ssp(ssp_file, fmus, case, sim):
     # fmpy.ssp starts every connection at 0 V: in the first step the tension pulls the bare
     # rewind core back a little (less than a turn, which WebPlant allows), then the loop takes over.
     theirs = run_fmpy_ssp(ssp_file, case)
-    assert difference(theirs, harness(fmus, case, scheme="jacobi", zero_start=True))[0] <= ROUND_OFF
-    worst, rms = difference(theirs, harness(fmus, case), t_from=5.0)
+    assert difference(theirs, harness(sim, fmus, case, scheme="jacobi", zero_start=True))[0] <= ROUND_OFF
+    worst, rms = difference(theirs, harness(sim, fmus, case), t_from=5.0)
     assert worst <= E5_MAX and rms <= E5_RMS, (worst, rms)
 
 
-def test_fmpy_ssp_scheme_with_third_party_plant(py_plant_fmu, controller_fmu, tmp_path):
+def test_fmpy_ssp_scheme_with_third_party_plant(py_plant_fmu, controller_fmu, tmp_path, sim):
     """The same SSP with the third-party plant in it (no core stop) shows fmpy.ssp's scheme in full."""
     dist = tmp_path / "dist"
     dist.mkdir()
@@ -83,8 +82,8 @@ def test_fmpy_ssp_scheme_with_third_party_plant(py_plant_fmu, controller_fmu, tm
     ssp = write_ssp(dist)
     fmus = (str(dist / "WebPlant.fmu"), str(dist / "TensionController.fmu"))
     theirs = run_fmpy_ssp(ssp, "Case4")
-    assert difference(theirs, harness(fmus, "Case4", scheme="jacobi", zero_start=True))[0] <= ROUND_OFF
-    worst, rms = difference(theirs, harness(fmus, "Case4"), t_from=5.0)
+    assert difference(theirs, harness(sim, fmus, "Case4", scheme="jacobi", zero_start=True))[0] <= ROUND_OFF
+    worst, rms = difference(theirs, harness(sim, fmus, "Case4"), t_from=5.0)
     assert worst <= E5_MAX and rms <= E5_RMS, (worst, rms)
     # before the rolls move, the kick of the zero start is held by static friction
-    assert difference(theirs, harness(fmus, "Case4"), t_from=0.0)[0] > ROUND_OFF
+    assert difference(theirs, harness(sim, fmus, "Case4"), t_from=0.0)[0] > ROUND_OFF

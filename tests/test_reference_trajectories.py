@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.reference import DECIMATE, digest, reference_scenarios, run_reference
+from webtension_cosim.reference import DECIMATE, digest, reference_scenarios, run_reference
 
 REFERENCE = json.loads((Path(__file__).parent / "data" / "reference_trajectories.json").read_text())["runs"]
 SCENARIOS = dict(reference_scenarios())

@@ -7,16 +7,24 @@ either plant agree within the reference table's tolerance (0.01 kgf).
 import numpy as np
 import pytest
 
-from harness.scenarios import PLANT_MINIMUM, REFERENCE_KGF, REFERENCE_TIMES, REFERENCE_TOLERANCE_KGF, Scenario, from_kgf, to_kgf
-from harness.simulation import simulate, value_at
+from webtension_cosim.scenarios import (
+    PLANT_MINIMUM,
+    REFERENCE_KGF,
+    REFERENCE_TIMES,
+    REFERENCE_TOLERANCE_KGF,
+    Scenario,
+    from_kgf,
+    to_kgf,
+)
+from webtension_cosim.simulation import value_at
 
 
 @pytest.mark.parametrize("case", ["Case4", "LC"])
-def test_third_party_plant_reproduces_case(py_plant_fmu, fmus, case):
+def test_third_party_plant_reproduces_case(py_plant_fmu, fmus, sim, case):
     _, controller = fmus
     sc = Scenario(case=case)
-    theirs = simulate(sc, py_plant_fmu, controller)
-    ours = simulate(sc, *fmus)
+    theirs = sim(sc, py_plant_fmu, controller)
+    ours = sim(sc)
     assert set(PLANT_MINIMUM) <= set(theirs.dtype.names)
     diff = theirs["plant.tension"] - ours["plant.tension"]
     assert np.max(np.abs(diff)) <= from_kgf(REFERENCE_TOLERANCE_KGF), to_kgf(np.max(np.abs(diff)))

@@ -1,4 +1,4 @@
-"""Package the third-party Python plant (tests/third_party/py_web_plant.py) as an FMU.
+"""Package a pythonfmu model (e.g. the third-party plant in tests/third_party/) as an FMU.
 
 pythonfmu writes a ModelStructure without ``dependencies``, which in FMI 2.0
 means "every output depends on every input".  This plant's outputs are
@@ -12,11 +12,9 @@ from __future__ import annotations
 
 import shutil
 import tempfile
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
 from pathlib import Path
-
-SOURCE = Path(__file__).resolve().parent.parent / "third_party" / "py_web_plant.py"
 
 
 def declare_no_feedthrough(fmu: Path):
@@ -37,15 +35,19 @@ def declare_no_feedthrough(fmu: Path):
     out.replace(fmu)
 
 
-def build_py_web_plant(dest_dir) -> Path:
-    """Build PyWebPlant.fmu into ``dest_dir`` and return its path."""
+def build_pythonfmu(source, dest_dir) -> Path:
+    """Build the pythonfmu class in ``source`` (a .py file) into ``dest_dir``; the FMU's path.
+
+    Its outputs are declared free of direct feedthrough (see above): use it only for a
+    model whose outputs depend on its state alone.
+    """
     from pythonfmu.builder import FmuBuilder
 
     dest_dir = Path(dest_dir)
     dest_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        src = Path(tmp) / SOURCE.name
-        shutil.copy(SOURCE, src)
+        src = Path(tmp) / Path(source).name
+        shutil.copy(source, src)
         fmu = Path(FmuBuilder.build_FMU(src, dest=dest_dir))
     declare_no_feedthrough(fmu)
     return fmu

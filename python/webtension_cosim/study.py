@@ -1,6 +1,6 @@
 """The start-up study: every case at every set point, the summary table and the plots.
 
-    python -m harness.study --out out/          (from tests/, inside the venv)
+    webtension-cosim study --out out/           (or python -m webtension_cosim.study)
     scripts/startup-study                        (the same, from the repository top)
 
 The table has, per case at t_ref = 0.5 kgf: the tension at 1.9, 4.5, 6.9 and
@@ -21,11 +21,22 @@ from pathlib import Path
 
 import numpy as np
 
-from .scenarios import (CASES, ECCENTRIC, REFERENCE_KGF, REFERENCE_TIMES, T_REF_KGF, Scenario, from_kgf, to_kgf)
+from .scenarios import CASES, ECCENTRIC, REFERENCE_KGF, REFERENCE_TIMES, T_REF_KGF, Scenario, from_kgf, to_kgf
 from .simulation import simulate, value_at
 
-REPO = Path(__file__).resolve().parents[2]
-DIST = REPO / "dist"
+
+def find_repo(start=None) -> Path | None:
+    """The webtension checkout: the first folder with a build-fmu from ``start`` (the current
+    folder) upwards, else the checkout this package is installed from (an editable install)."""
+    for folder in [Path(start or Path.cwd()).resolve(), *Path(start or Path.cwd()).resolve().parents]:
+        if (folder / "build-fmu").is_file():
+            return folder
+    here = Path(__file__).resolve().parents[2]
+    return here if (here / "build-fmu").is_file() else None
+
+
+REPO = find_repo()
+DIST = Path(os.environ.get("WEBTENSION_DIST", (REPO or Path.cwd()) / "dist"))
 
 
 def fmu_paths(dist=DIST):
@@ -45,7 +56,7 @@ def run_all(plant, controller, step_size=1e-3, set_points_kgf=T_REF_KGF):
 
 def deviation_stats(result, t_ref):
     dev = result["plant.tension"] - t_ref
-    return float(np.max(np.abs(dev))), float(np.sqrt(np.mean(dev ** 2)))
+    return float(np.max(np.abs(dev))), float(np.sqrt(np.mean(dev**2)))
 
 
 def summary(results, t_ref_kgf=0.5):
@@ -57,38 +68,47 @@ def summary(results, t_ref_kgf=0.5):
         r = results[(case, t_ref_kgf)]
         max_dev, rms_dev = deviation_stats(r, t_ref)
         tensions = [value_at(r, "plant.tension", t) for t in REFERENCE_TIMES]
-        rows.append({
-            "case": case,
-            "t_ref_N": t_ref,
-            "tension_N": dict(zip(map(str, REFERENCE_TIMES), tensions)),
-            "tension_kgf": dict(zip(map(str, REFERENCE_TIMES), map(to_kgf, tensions))),
-            "reference_kgf": dict(zip(map(str, REFERENCE_TIMES), REFERENCE_KGF[case])),
-            "max_deviation_N": max_dev,
-            "rms_deviation_N": rms_dev,
-            "max_difference_to_LC_N": float(np.max(np.abs(r["plant.tension"] - lc))),
-        })
+        rows.append(
+            {
+                "case": case,
+                "t_ref_N": t_ref,
+                "tension_N": dict(zip(map(str, REFERENCE_TIMES), tensions)),
+                "tension_kgf": dict(zip(map(str, REFERENCE_TIMES), map(to_kgf, tensions))),
+                "reference_kgf": dict(zip(map(str, REFERENCE_TIMES), REFERENCE_KGF[case])),
+                "max_deviation_N": max_dev,
+                "rms_deviation_N": rms_dev,
+                "max_difference_to_LC_N": float(np.max(np.abs(r["plant.tension"] - lc))),
+            }
+        )
     return rows
 
 
 def format_table(rows, step_size):
-    head = (f"Start-up study, t_ref = {to_kgf(rows[0]['t_ref_N']):.1f} kgf, communication step "
-            f"{step_size * 1e3:g} ms; tension in kgf (MODEL.md §5 reference in brackets)")
+    head = (
+        f"Start-up study, t_ref = {to_kgf(rows[0]['t_ref_N']):.1f} kgf, communication step "
+        f"{step_size * 1e3:g} ms; tension in kgf (MODEL.md §5 reference in brackets)"
+    )
     cols = "".join(f"  {f't({t:g} s)':13}" for t in REFERENCE_TIMES)
     lines = [head, "", f"{'case':6}{cols}  {'max|dev|':9}{'RMS dev':9}max|t-t_LC|  [kgf]", ""]
     for row in rows:
-        cells = "".join(f"  {row['tension_kgf'][str(t)]:.3f} ({row['reference_kgf'][str(t)]:.3f})"
-                        for t in REFERENCE_TIMES)
-        lines.append(f"{row['case']:6}{cells}  {to_kgf(row['max_deviation_N']):<9.4f}"
-                     f"{to_kgf(row['rms_deviation_N']):<9.4f}{to_kgf(row['max_difference_to_LC_N']):.4f}")
+        cells = "".join(
+            f"  {row['tension_kgf'][str(t)]:.3f} ({row['reference_kgf'][str(t)]:.3f})" for t in REFERENCE_TIMES
+        )
+        lines.append(
+            f"{row['case']:6}{cells}  {to_kgf(row['max_deviation_N']):<9.4f}"
+            f"{to_kgf(row['rms_deviation_N']):<9.4f}{to_kgf(row['max_difference_to_LC_N']):.4f}"
+        )
     lines.append("")
-    lines.append("max|dev|, RMS dev: deviation of the tension from t_ref over 0-10 s; "
-                 "max|t-t_LC|: largest difference to the load-cell case.")
+    lines.append(
+        "max|dev|, RMS dev: deviation of the tension from t_ref over 0-10 s; "
+        "max|t-t_LC|: largest difference to the load-cell case."
+    )
     return "\n".join(lines)
 
 
 def ensure_fmus(dist=DIST, build=True):
     plant, controller = fmu_paths(dist)
-    if build and not (plant.exists() and controller.exists()):
+    if build and not (plant.exists() and controller.exists()) and REPO is not None:
         subprocess.run([str(REPO / "build-fmu")], cwd=REPO, check=True)
     for p in (plant, controller):
         if not p.exists():
@@ -97,8 +117,8 @@ def ensure_fmus(dist=DIST, build=True):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", default=str(REPO / "out"), help="output folder for the PNGs and the summary (default out/)")
+    ap = argparse.ArgumentParser(prog="webtension-cosim study", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default="out", help="output folder for the PNGs and the summary (default out/)")
     ap.add_argument("--dist", default=str(DIST), help="folder with WebPlant.fmu and TensionController.fmu")
     ap.add_argument("--step", type=float, default=1e-3, help="communication step in s (a multiple of 1 ms)")
     ap.add_argument("--build", action="store_true", help="run ./build-fmu first even if the FMUs exist")
@@ -107,6 +127,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     if args.build:
+        if REPO is None:
+            raise SystemExit("study: --build needs a webtension checkout (a folder with build-fmu)")
         subprocess.run([str(REPO / "build-fmu")], cwd=REPO, check=True)
     plant, controller = ensure_fmus(args.dist, build=not args.no_build)
     out = Path(args.out)
@@ -120,10 +142,12 @@ def main(argv=None):
     print(table)
     print(f"\n{len(results)} runs of 10 s in {elapsed:.1f} s")
     (out / "summary.txt").write_text(table + "\n")
-    (out / "summary.json").write_text(json.dumps(
-        {"step_size_s": args.step, "units": "SI (N, s); *_kgf in kgf", "cases": rows}, indent=2) + "\n")
+    (out / "summary.json").write_text(
+        json.dumps({"step_size_s": args.step, "units": "SI (N, s); *_kgf in kgf", "cases": rows}, indent=2) + "\n"
+    )
     if not args.no_plots:
         from . import plots
+
         written = plots.write_all(results, out)
         print("plots: " + ", ".join(str(p) for p in written))
     print(f"summary: {out / 'summary.txt'}, {out / 'summary.json'}")

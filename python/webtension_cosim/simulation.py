@@ -1,17 +1,17 @@
 """Run a scenario of scenarios.py with the master of master.py.
 
-    from harness.simulation import simulate
-    result = simulate(Scenario("Case4"), plant="dist/WebPlant.fmu", controller="dist/TensionController.fmu")
+    from webtension_cosim import Scenario, simulate
+    result = simulate(Scenario("Case4", t_ref="0.5 kgf"), plant="dist/WebPlant.fmu",
+                      controller="dist/TensionController.fmu")
     result["plant.tension"]   # N, one value per communication point
 
-Results are cached per process (a scenario is deterministic), so tests and
-the study can ask for the same run many times and pay once.
+Nothing is cached: every call runs the FMUs (a batch of runs reuses its instances through
+sweep.py instead).
 """
 
 from __future__ import annotations
 
 import os
-from functools import lru_cache
 
 import numpy as np
 
@@ -20,13 +20,12 @@ from .master import System
 from .scenarios import PLANT_CONTROLLER, RECORD, Scenario, start_values
 
 
-def _defaults(path):
-    info = read_model_info(path)
-    return {name: v.start for name, v in info.variables.items()}
-
-
 def check_step_size(step_size: float, sample_period: float):
-    """The communication step must be a whole multiple of the controller's sample period."""
+    """The communication step must be a whole multiple of the controller's sample period.
+
+    The one place that knows this rule of today's TensionController.fmu; it goes when the
+    controller takes any step.
+    """
     ratio = step_size / sample_period
     if step_size <= 0 or round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9:
         raise ValueError(
@@ -34,15 +33,23 @@ def check_step_size(step_size: float, sample_period: float):
         )
 
 
-def make_system(scenario: Scenario, plant, controller, scheme="gauss-seidel", connections=PLANT_CONTROLLER,
-                zero_start=False):
-    """An initialised System for ``scenario`` (the caller terminates it)."""
-    plant_defaults = _defaults(plant)
-    controller_defaults = _defaults(controller)
-    starts = start_values(scenario, plant_defaults, controller_defaults)
-    sample_period = starts["controller"].get("sample_period", controller_defaults["sample_period"])
+def scenario_start_values(scenario: Scenario, plant, controller) -> dict:
+    """{instance: {name: value}} for ``scenario`` with these FMUs, after checking the step."""
+    plant_info, controller_info = read_model_info(plant), read_model_info(controller)
+    starts = start_values(scenario, plant_info, controller_info)
+    sample_period = starts["controller"].get("sample_period", controller_info.start("sample_period"))
     check_step_size(scenario.step_size, sample_period)
-    system = System({"plant": plant, "controller": controller}, connections, scheme=scheme, zero_start=zero_start)
+    return starts
+
+
+def make_system(
+    scenario: Scenario, plant, controller, scheme="gauss-seidel", connections=PLANT_CONTROLLER, zero_start=False
+):
+    """An initialised System for ``scenario`` (the caller terminates it)."""
+    starts = scenario_start_values(scenario, plant, controller)
+    system = System(
+        {"plant": str(plant), "controller": str(controller)}, connections, scheme=scheme, zero_start=zero_start
+    )
     try:
         system.initialize(starts)
     except Exception:
@@ -57,26 +64,20 @@ def available(record, plant):
     return tuple(r for r in record if not r.startswith("plant.") or r.split(".", 1)[1] in names)
 
 
-@lru_cache(maxsize=None)
-def _simulate(scenario, plant, plant_mtime, controller, controller_mtime, scheme, record, zero_start):
-    system = make_system(scenario, plant, controller, scheme=scheme, zero_start=zero_start)
-    try:
-        result = system.run(scenario.stop_time, scenario.step_size, record=record)
-    finally:
-        system.terminate()
-    result.setflags(write=False)
-    return result
-
-
-def simulate(scenario: Scenario, plant, controller, scheme="gauss-seidel", record=RECORD, zero_start=False) -> np.ndarray:
-    """Simulate ``scenario`` from 0 to its stop time; a read-only structured array.
+def simulate(
+    scenario: Scenario, plant, controller, scheme="gauss-seidel", record=RECORD, zero_start=False
+) -> np.ndarray:
+    """Simulate ``scenario`` from 0 to its stop time; a structured array (``time`` + ``record``).
 
     ``scheme`` and ``zero_start`` choose the coupling (see master.System).
     """
     plant, controller = os.path.abspath(plant), os.path.abspath(controller)
     record = available(tuple(record), plant)
-    return _simulate(scenario, plant, os.path.getmtime(plant), controller, os.path.getmtime(controller), scheme, record,
-                     zero_start)
+    system = make_system(scenario, plant, controller, scheme=scheme, zero_start=zero_start)
+    try:
+        return system.run(scenario.stop_time, scenario.step_size, record=record)
+    finally:
+        system.terminate()
 
 
 def value_at(result: np.ndarray, name: str, t: float) -> float:

@@ -1,13 +1,16 @@
 """Write dist/WebTensionSystem.ssp: both FMUs, their connections, a parameter set per case (SSP 1.0).
 
-    python -m harness.ssp dist/            (from tests/; standard library only)
+    webtension-cosim ssp dist/             (or python -m webtension_cosim.ssp dist/; standard library only)
     scripts/make-ssp dist/                 (from the repository top)
 
 Layout of the archive::
 
-    SystemStructure.ssd          the system with the Case 4 parameter sets (the default)
-    Case1.ssd ... LC.ssd         variants of the same system, one per case (SSP 1.0 allows
-                                 further .ssd files in the root as variants)
+    SystemStructure.ssd          the default variant: Case 4 (named WebTensionSystem_Case4)
+    Case1.ssd Case2.ssd Case3.ssd LC.ssd
+                                 the other variants, one per case, each named
+                                 WebTensionSystem_<case> (SSP 1.0 allows further .ssd files in
+                                 the root as variants; tools that load every variant, such as
+                                 OMSimulator's, need their names to differ)
     resources/WebPlant.fmu
     resources/TensionController.fmu
     resources/<case>_plant.ssv, resources/<case>_controller.ssv
@@ -19,6 +22,16 @@ controller's initial input ``tension_meas`` = t(0); the plant set holds
 ``tension_0`` from MODEL.md §5.  With those a master that does not pass values
 between the FMUs during initialization still starts bumpless.
 
+Each .ssd carries, beside the OSP annotation that libcosim reads (a fixed-step algorithm,
+1 ms), the OpenModelica annotations OMSimulator reads: the system's type from
+``ssd:System/ssd:Annotations/ssc:Annotation[@type="org.openmodelica"]/oms:Annotations/
+oms:SimulationInformation/oms:FixedStepMaster`` (a weakly coupled system with a fixed-step
+master of 1 ms; without it OMSimulator's importer fails with "[NewSystem] internal error"),
+and ``oms:SimulationInformation`` in the DefaultExperiment's annotations (the result file).
+OMSimulator reads only the first ``ssc:Annotation`` of each ``ssd:Annotations`` and matches
+element names with their prefixes, so the OpenModelica annotation comes first and is written
+with the ``oms`` prefix.
+
 Connectors: every output of both FMUs, and the inputs that are connected.  An
 input left unconnected (``tension_ref``) is not a connector, so that simple
 masters (fmpy.ssp) do not overwrite its start value with zero.
@@ -29,8 +42,8 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
 from pathlib import Path
 
 from .fmuinfo import read_model_info
@@ -41,12 +54,15 @@ NS = {
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
 for _prefix, _uri in NS.items():
     ET.register_namespace(_prefix, _uri)
 
 SSP_NAME = "WebTensionSystem.ssp"
+SYSTEM_NAME = "WebTensionSystem"
 DEFAULT_CASE = "Case4"
+STEP_SIZE = 0.001  # s, the fixed communication step the masters are told to use
 COMPONENTS = (("plant", "WebPlant.fmu"), ("controller", "TensionController.fmu"))
 
 # SI base-unit exponents of the units the connectors use (ssc:BaseUnit attributes)
@@ -88,22 +104,51 @@ def parameter_set_xml(name, values, info) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
+def variant_file(case: str) -> str:
+    """The .ssd of ``case`` in the archive: SystemStructure.ssd for the default case."""
+    return "SystemStructure.ssd" if case == DEFAULT_CASE else f"{case}.ssd"
+
+
+def variant_name(case: str) -> str:
+    """The ``name`` of the case's SystemStructureDescription (distinct for every variant)."""
+    return f"{SYSTEM_NAME}_{case}"
+
+
+def _oms_annotation(parent, **simulation_information):
+    """ssd:Annotations/ssc:Annotation[org.openmodelica]/oms:Annotations/oms:SimulationInformation."""
+    ann = ET.SubElement(parent, _q("ssc", "Annotation"), {"type": "org.openmodelica"})
+    info = ET.SubElement(
+        ET.SubElement(ann, _q("oms", "Annotations")), _q("oms", "SimulationInformation"), simulation_information
+    )
+    return info
+
+
 def system_xml(case, infos, connected_inputs) -> bytes:
-    root = ET.Element(_q("ssd", "SystemStructureDescription"), {
-        "version": "1.0",
-        "name": "WebTensionSystem" if case == DEFAULT_CASE else f"WebTensionSystem_{case}",
-        "generationTool": "webtension harness.ssp",
-    })
-    system = ET.SubElement(root, _q("ssd", "System"), {
-        "name": "WebTensionSystem",
-        "description": f"Unwind/rewind web transport with observer-based tension control ({case})",
-    })
+    root = ET.Element(
+        _q("ssd", "SystemStructureDescription"),
+        {
+            "version": "1.0",
+            "name": variant_name(case),
+            "generationTool": "webtension-cosim (webtension_cosim.ssp)",
+        },
+    )
+    system = ET.SubElement(
+        root,
+        _q("ssd", "System"),
+        {
+            "name": "WebTensionSystem",
+            "description": f"Unwind/rewind web transport with observer-based tension control ({case})",
+        },
+    )
     elements = ET.SubElement(system, _q("ssd", "Elements"))
     used_units = set()
     for comp, fmu in COMPONENTS:
         info = infos[comp]
-        el = ET.SubElement(elements, _q("ssd", "Component"), {
-            "name": comp, "source": f"resources/{fmu}", "type": "application/x-fmu-sharedlibrary"})
+        el = ET.SubElement(
+            elements,
+            _q("ssd", "Component"),
+            {"name": comp, "source": f"resources/{fmu}", "type": "application/x-fmu-sharedlibrary"},
+        )
         connectors = ET.SubElement(el, _q("ssd", "Connectors"))
         for var in info.variables.values():
             if var.causality == "output" or (var.causality == "input" and (comp, var.name) in connected_inputs):
@@ -114,32 +159,40 @@ def system_xml(case, infos, connected_inputs) -> bytes:
                     used_units.add(var.unit)
                 ET.SubElement(c, _q("ssc", var.type), attrs)
         bindings = ET.SubElement(el, _q("ssd", "ParameterBindings"))
-        ET.SubElement(bindings, _q("ssd", "ParameterBinding"), {
-            "type": "application/x-ssp-parameter-set", "source": f"resources/{case}_{comp}.ssv"})
+        ET.SubElement(
+            bindings,
+            _q("ssd", "ParameterBinding"),
+            {"type": "application/x-ssp-parameter-set", "source": f"resources/{case}_{comp}.ssv"},
+        )
     connections = ET.SubElement(system, _q("ssd", "Connections"))
     for src, dst in PLANT_CONTROLLER:
         se, sc = src.split(".", 1)
         de, dc = dst.split(".", 1)
-        ET.SubElement(connections, _q("ssd", "Connection"), {
-            "startElement": se, "startConnector": sc, "endElement": de, "endConnector": dc})
+        ET.SubElement(
+            connections,
+            _q("ssd", "Connection"),
+            {"startElement": se, "startConnector": sc, "endElement": de, "endConnector": dc},
+        )
     if used_units:
         units = ET.SubElement(root, _q("ssd", "Units"))
         for u in sorted(used_units):
             unit = ET.SubElement(units, _q("ssc", "Unit"), {"name": u})
             ET.SubElement(unit, _q("ssc", "BaseUnit"), UNITS[u])
+    # OMSimulator: a weakly coupled (co-simulation) system with a fixed-step master
+    sys_info = _oms_annotation(ET.SubElement(system, _q("ssd", "Annotations")))
+    ET.SubElement(sys_info, _q("oms", "FixedStepMaster"), {"description": "oms-ma", "stepSize": repr(STEP_SIZE)})
     exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"), {"startTime": "0.0", "stopTime": "10.0"})
-    ann = ET.SubElement(ET.SubElement(exp, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
-                        {"type": "com.opensimulationplatform"})
+    exp_ann = ET.SubElement(exp, _q("ssd", "Annotations"))
+    _oms_annotation(exp_ann, resultFile=f"{variant_name(case)}_res.mat", loggingInterval="0")
+    ann = ET.SubElement(exp_ann, _q("ssc", "Annotation"), {"type": "com.opensimulationplatform"})
     alg = ET.SubElement(ann, _q("osp", "Algorithm"))
-    ET.SubElement(alg, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": "0.001"})
+    ET.SubElement(alg, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(STEP_SIZE)})
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
 def case_parameters(case, infos):
     """{component: {name: value}} of ``case`` at the default set point (0.5 kgf)."""
-    plant_defaults = {n: v.start for n, v in infos["plant"].variables.items()}
-    controller_defaults = {n: v.start for n, v in infos["controller"].variables.items()}
-    return start_values(Scenario(case=case), plant_defaults, controller_defaults)
+    return start_values(Scenario(case=case), infos["plant"], infos["controller"])
 
 
 def write_ssp(dist, out=None) -> Path:
@@ -153,9 +206,8 @@ def write_ssp(dist, out=None) -> Path:
     connected_inputs = {tuple(dst.split(".", 1)) for _, dst in PLANT_CONTROLLER}
     tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("SystemStructure.ssd", system_xml(DEFAULT_CASE, infos, connected_inputs))
         for case in CASES:
-            zf.writestr(f"{case}.ssd", system_xml(case, infos, connected_inputs))
+            zf.writestr(variant_file(case), system_xml(case, infos, connected_inputs))
             for comp, values in case_parameters(case, infos).items():
                 zf.writestr(f"resources/{case}_{comp}.ssv", parameter_set_xml(case, values, infos[comp]))
         for comp, fmu in COMPONENTS:
@@ -190,7 +242,10 @@ def fmpy_parameter_set(ssp, case):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description="Write WebTensionSystem.ssp from dist/WebPlant.fmu and dist/TensionController.fmu")
+    ap = argparse.ArgumentParser(
+        prog="webtension-cosim ssp",
+        description="Write WebTensionSystem.ssp from dist/WebPlant.fmu and dist/TensionController.fmu",
+    )
     ap.add_argument("dist", nargs="?", default="dist", help="folder with the two FMUs (default dist/)")
     ap.add_argument("-o", "--output", help=f"output file (default <dist>/{SSP_NAME})")
     args = ap.parse_args(argv)

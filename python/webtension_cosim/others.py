@@ -17,8 +17,8 @@ import zipfile
 
 import numpy as np
 
-from .scenarios import PLANT_CONTROLLER, Scenario, start_values
 from .fmuinfo import read_model_info
+from .scenarios import PLANT_CONTROLLER, Scenario, start_values
 
 DEFAULT_RECORD = ("plant.tension", "plant.omega_u", "plant.v_r", "controller.u_u", "controller.u_r")
 
@@ -64,13 +64,15 @@ def _extract_ssp(ssp):
 
 
 def run_libcosim(ssp, case="Case4", stop_time=10.0, step_size=1e-3, record=DEFAULT_RECORD):
-    """libcosim's fixed-step algorithm on the SSP variant of ``case`` (``<case>.ssd``)."""
+    """libcosim's fixed-step algorithm on the SSP variant of ``case`` (ssp.variant_file)."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
 
+    from .ssp import variant_file
+
     tmp = _extract_ssp(ssp)
     try:
-        ssd = os.path.join(tmp, f"{case}.ssd")
+        ssd = os.path.join(tmp, variant_file(case))
         step_ns = int(round(step_size * 1e9))
         ex = CosimExecution.from_ssp_file(ssd, step_size=step_ns)
         observer = CosimObserver.create_last_value()
@@ -100,11 +102,7 @@ def run_ecospy(plant, controller, case="Case4", stop_time=10.0, step_size=1e-3, 
     from ecospy import EcosSimulation, EcosSimulationStructure
 
     plant_info, controller_info = read_model_info(plant), read_model_info(controller)
-    starts = start_values(
-        Scenario(case=case),
-        {n: v.start for n, v in plant_info.variables.items()},
-        {n: v.start for n, v in controller_info.variables.items()},
-    )
+    starts = start_values(Scenario(case=case), plant_info, controller_info)
     infos = {"plant": plant_info, "controller": controller_info}
     ss = EcosSimulationStructure()
     ss.add_model("plant", os.fspath(plant))

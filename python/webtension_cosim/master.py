@@ -39,9 +39,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference, fmi2Integer, fmi2Boolean
+from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
 FMI2_OK, FMI2_WARNING = 0, 1
+
+# fmi2GetReal/fmi2SetReal(c, vr[], nvr, value[]) and fmi2DoStep(c, t, h, noSetPrior) with
+# plain addresses, so that the fast loop passes Python ints and no ctypes objects
+_GET_REAL = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
+_SET_REAL = _GET_REAL
+_DO_STEP = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
 _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 
 
@@ -186,8 +192,13 @@ class _Plan:
 class System:
     """FMUs plus a connection table, simulated with a fixed communication step."""
 
-    def __init__(self, fmus: Mapping[str, str], connections: Sequence[tuple[str, str]], scheme: str = "gauss-seidel",
-                 zero_start: bool = False):
+    def __init__(
+        self,
+        fmus: Mapping[str, str],
+        connections: Sequence[tuple[str, str]],
+        scheme: str = "gauss-seidel",
+        zero_start: bool = False,
+    ):
         """``zero_start`` (Jacobi only): the connections carry 0.0 into the first step instead of
         the initial outputs, as fmpy.ssp.simulate_ssp does."""
         if scheme not in ("gauss-seidel", "jacobi"):
@@ -254,13 +265,39 @@ class System:
         evaluation order, so an FMU that computes its initial state from its
         inputs (the controller's bumpless start) sees its neighbours' initial outputs.
         """
-        start_values = start_values or {}
-        for name in start_values:
-            if name not in self.components:
-                raise MasterError(f"start values for unknown FMU instance {name!r}")
+        self._check_start_values(start_values)
+        for name in self.order:
+            self.components[name].instantiate()
+        self._initialize(start_values or {}, start_time)
+
+    def reset(self, start_values: Mapping[str, Mapping] | None = None, start_time: float = 0.0):
+        """Run again from the start with new start values, reusing the instances (fmi2Reset).
+
+        The FMUs stay loaded and extracted; each returns to its instantiated state with
+        every variable at its declared start value, then gets ``start_values`` and is
+        initialised exactly as by initialize(), so the run that follows is the run a fresh
+        System would give (tests/test_sweep.py checks that bit for bit).
+        """
+        self._check_start_values(start_values)
         for name in self.order:
             comp = self.components[name]
-            comp.instantiate()
+            if comp.slave is None:
+                comp.instantiate()
+            else:
+                try:
+                    comp.slave.reset()
+                except Exception as e:
+                    raise MasterError(f"fmi2Reset of {name} failed: {e}") from None
+        self._initialize(start_values or {}, start_time)
+
+    def _check_start_values(self, start_values):
+        for name in start_values or {}:
+            if name not in self.components:
+                raise MasterError(f"start values for unknown FMU instance {name!r}")
+
+    def _initialize(self, start_values, start_time):
+        for name in self.order:
+            comp = self.components[name]
             comp.slave.setupExperiment(startTime=start_time)
             comp.set_values(start_values.get(name, {}))
         for name in self.order:
@@ -342,6 +379,8 @@ class System:
         if self._h != step_size:
             self._t0, self._k, self._h = self.time, 0, step_size
         record = list(record)
+        if self.scheme == "gauss-seidel" and not profile:
+            return self._run_direct(n, step_size, record)
         if self._record_key != tuple(record):
             self._build_plans(record)
         order = [self._plans[name] for name in self.order]
@@ -418,6 +457,115 @@ class System:
         out = np.empty(n + 1, dtype=dtype)
         for c, (name, _) in enumerate(dtype):
             out[name] = data[:, c]
+        return out
+
+    # ------------------------------------------------------------------ fast path
+    def _direct_plan(self, record: Sequence[str]):
+        """Raw C entry points and the layout of each FMU's output row (see _run_direct)."""
+        key = tuple(record)
+        if getattr(self, "_direct_key", None) == key:
+            return self._direct
+        plan = {}
+        for name in self.order:
+            comp = self.components[name]
+            plan[name] = {"comp": comp, "outs": [], "edges": []}
+        # one edge per (source, destination) pair: the source's outputs in the order of the
+        # destination's inputs, a contiguous slice of the source's output row
+        edges = {}
+        for si, sv, di, dv in self.connections:
+            edges.setdefault((si, di), []).append((sv, dv))
+        for (si, di), pairs in edges.items():
+            offset = len(plan[si]["outs"])
+            plan[si]["outs"].extend(sv for sv, _ in pairs)
+            plan[si]["edges"].append((di, [dv for _, dv in pairs], offset))
+        cols = []
+        for r in record:
+            inst, var = _split(r)
+            if inst not in self.components:
+                raise MasterError(f"cannot record {r}: no FMU instance {inst!r}")
+            outs = plan[inst]["outs"]
+            if var not in outs:
+                outs.append(var)
+            cols.append((inst, outs.index(var)))
+        for p in plan.values():
+            comp = p["comp"]
+            for n in p["outs"]:
+                if comp.variable(n).type != "Real":
+                    raise MasterError(f"{comp.name}.{n}: only Real variables can be connected or recorded")
+            dll = comp.slave.dll
+            p["get"] = _GET_REAL(ctypes.cast(dll.fmi2GetReal, ctypes.c_void_p).value)
+            p["set"] = _SET_REAL(ctypes.cast(dll.fmi2SetReal, ctypes.c_void_p).value)
+            p["step"] = _DO_STEP(ctypes.cast(dll.fmi2DoStep, ctypes.c_void_p).value)
+            p["c"] = comp.slave.component.value if hasattr(comp.slave.component, "value") else comp.slave.component
+            vr = (fmi2ValueReference * max(1, len(p["outs"])))(*[comp.variable(n).valueReference for n in p["outs"]])
+            p["out_vr"] = vr
+        for p in plan.values():
+            resolved = []
+            for di, dvs, offset in p["edges"]:
+                dst = plan[di]
+                for dv in dvs:
+                    if dst["comp"].variable(dv).type != "Real":
+                        raise MasterError(f"{di}.{dv}: only Real variables can be connected")
+                vr = (fmi2ValueReference * len(dvs))(*[dst["comp"].variable(dv).valueReference for dv in dvs])
+                resolved.append((dst, vr, len(dvs), offset * 8))
+            p["edges_resolved"] = resolved
+        self._direct = (plan, cols)
+        self._direct_key = key
+        return self._direct
+
+    def _run_direct(self, n: int, step_size: float, record: list) -> np.ndarray:
+        """The Gauss-Seidel loop with every FMI call made straight into the result arrays.
+
+        Each FMU's outputs are read (fmi2GetReal) into row k of that FMU's own output
+        array, and each connected FMU's inputs are set (fmi2SetReal) from a slice of that
+        same row: no copies and no Python work per value, only the six C calls of a
+        communication point.  The sequence of FMI calls and their values are exactly those
+        of the generic loop below (tests/test_master.py compares them bit for bit).
+        """
+        plan, cols = self._direct_plan(record)
+        arrays = {}
+        steps = []
+        loop = []
+        for name in self.order:
+            p = plan[name]
+            width = max(1, len(p["outs"]))
+            a = np.zeros((n + 1, width))
+            arrays[name] = a
+            base = a.ctypes.data
+            vr_addr = ctypes.addressof(p["out_vr"])
+            edges = [
+                (dst["set"], dst["c"], ctypes.addressof(vr), m, off, dst["comp"])
+                for dst, vr, m, off in p["edges_resolved"]
+            ]
+            loop.append((p["get"], p["c"], vr_addr, len(p["outs"]), base, width * 8, edges, p["comp"]))
+            steps.append((p["step"], p["c"], p["comp"]))
+        t0, k0 = self._t0, self._k
+        check = self._check
+        for k in range(n + 1):
+            t = t0 + (k0 + k) * step_size
+            for get, c, vr, nout, base, stride, edges, comp in loop:
+                row = base + k * stride
+                if nout:
+                    st = get(c, vr, nout, row)
+                    if st > 1:
+                        check(st, "fmi2GetReal", comp, t)
+                for set_, dc, dvr, m, off, dcomp in edges:
+                    st = set_(dc, dvr, m, row + off)
+                    if st > 1:
+                        check(st, "fmi2SetReal", dcomp, t)
+            if k == n:
+                break
+            for do_step, c, comp in steps:
+                st = do_step(c, t, step_size, 0)
+                if st > 1:
+                    check(st, "fmi2DoStep", comp, t)
+        self._k = k0 + n
+        self.time = t0 + self._k * step_size
+        dtype = [("time", np.float64)] + [(name, np.float64) for name in record]
+        out = np.empty(n + 1, dtype=dtype)
+        out["time"] = t0 + (k0 + np.arange(n + 1)) * step_size
+        for name, (inst, i) in zip(record, cols):
+            out[name] = arrays[inst][:, i]
         return out
 
     # ------------------------------------------------------------------ state

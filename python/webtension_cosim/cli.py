@@ -1,0 +1,380 @@
+"""The ``webtension-cosim`` command: one run, batch studies, the start-up study, the SSP.
+
+    webtension-cosim run --case Case4 --set controller.tension_ref="0.3 kgf" --out run.csv
+    webtension-cosim sweep --case Case4 --set controller.C_hat=0.8x,1.0x,1.2x \\
+        --set controller.tension_ref="0.3 kgf,0.5 kgf" --workers 2 --out study.parquet
+    webtension-cosim sweep mismatch.toml --scheduler tcp://10.0.0.5:8786 --out mismatch.parquet
+    webtension-cosim study --out out/         the paper's start-up study (the main job)
+    webtension-cosim ssp dist/                dist/WebTensionSystem.ssp
+    webtension-cosim info dist/WebPlant.fmu   the variables a study can set, with units and bounds
+    webtension-cosim units                    the units a value may carry
+
+Every subcommand has --help.  Values are SI unless they carry a unit (docs/studies.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .scenarios import CASES, RECORD
+
+
+def _fmu_args(p):
+    g = p.add_argument_group("FMUs")
+    g.add_argument(
+        "--dist", help="folder with WebPlant.fmu and TensionController.fmu (default: $WEBTENSION_DIST or dist/)"
+    )
+    g.add_argument("--plant", help="the plant FMU (default <dist>/WebPlant.fmu)")
+    g.add_argument("--controller", help="the controller FMU (default <dist>/TensionController.fmu)")
+
+
+def _time_args(p, stop_default=None, step_default=None):
+    p.add_argument("--stop", help=f"stop time, s or with a unit (default {stop_default or 'the study file or 10 s'})")
+    p.add_argument("--step", help=f"communication step (default {step_default or 'the study file or 1 ms'})")
+
+
+def _seconds(text):
+    from .units import parse, si_value, unit
+
+    return si_value(parse(text), unit("s"))
+
+
+def _fmus(args):
+    from .sweep import default_fmus
+
+    return default_fmus(args.plant, args.controller, args.dist)
+
+
+# ------------------------------------------------------------------------------ run
+
+
+def cmd_run(args):
+    from .spec import plan, study_from_cli
+    from .sweep import settings_of
+    from .worker import Runner
+
+    plant, controller = _fmus(args)
+    kw = {}
+    if args.stop:
+        kw["stop_time"] = _seconds(args.stop)
+    if args.step:
+        kw["step_size"] = _seconds(args.step)
+    study = study_from_cli(args.case, args.set or (), **kw)
+    if study.axes:
+        bad = ", ".join(a.name for a in study.axes)
+        raise SystemExit(f"run: one value per --set ({bad} has several; use 'webtension-cosim sweep')")
+    runner = Runner(str(plant), str(controller))
+    if args.record:
+        record = tuple(r.strip() for r in args.record.split(","))
+    else:
+        record = tuple(n for n in RECORD if n.split(".", 1)[1] in runner.plant_info.variables or n.startswith("c"))
+    study = study.with_(record=record if args.out else ())
+    try:
+        [r] = plan(study, runner.plant_info, runner.controller_info)
+        row, trajectory = runner.run(
+            {"index": 0, "run_id": r.run_id, "values": r.values, "axes": {}}, settings_of(study)
+        )
+    finally:
+        runner.close()
+    if row["status"] != "ok":
+        print(f"webtension-cosim run: run {r.run_id} failed: {row['error']}", file=sys.stderr)
+        return 1
+    if args.out:
+        _write_trajectory(trajectory, list(record), args.out)
+        print(f"wrote {args.out}: {len(trajectory)} rows, time + {len(record)} columns")
+    from .metrics import COLUMNS
+    from .units import G
+
+    print(f"run {r.run_id}: {study.case}" + "".join(f", {k}={v!r}" for k, v in r.values.items()))
+    for name, unit in COLUMNS.items():
+        x = row[name]
+        print(f"  {name:26} {x:10.6g} {unit}" + (f"  ({x / G:.4g} kgf)" if unit == "N" else ""))
+    print(f"  {'wall_s':26} {row['wall_s']:.3f} s")
+    return 0
+
+
+def _write_trajectory(result, names, out):
+    out = Path(out)
+    cols = ["time", *names]
+    if out.suffix == ".parquet":
+        import numpy as np
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        pq.write_table(pa.table({n: np.ascontiguousarray(result[n]) for n in cols}), out)
+    elif out.suffix == ".csv":
+        import numpy as np
+
+        data = np.column_stack([result[n] for n in cols])
+        np.savetxt(out, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
+    else:
+        raise SystemExit(f"--out {out}: give a .csv or a .parquet file")
+
+
+# ------------------------------------------------------------------------------ sweep
+
+
+def _study_from_args(args):
+    from .spec import load_study, study_from_cli
+
+    kw = {}
+    if args.stop:
+        kw["stop_time"] = _seconds(args.stop)
+    if args.step:
+        kw["step_size"] = _seconds(args.step)
+    if args.record:
+        kw["record"] = tuple(r.strip() for r in args.record.split(","))
+    if args.study:
+        study = load_study(args.study)
+        inline = study_from_cli(args.case or study.case, args.set or (), args.sample or ())
+        changes = dict(kw)
+        if args.case:
+            changes["case"] = args.case
+        if inline.set:
+            changes["set"] = {**study.set, **inline.set}
+        if inline.axes:
+            changes["axes"] = study.axes + inline.axes
+        for name in ("samples", "method", "seed"):
+            if getattr(args, name) is not None:
+                changes[name] = getattr(args, name)
+        return study.with_(**changes)
+    return study_from_cli(
+        args.case or "Case4",
+        args.set or (),
+        args.sample or (),
+        samples=args.samples or 0,
+        method=args.method or "lhs",
+        seed=args.seed or 0,
+        name=Path(args.out).stem,
+        **kw,
+    )
+
+
+def cmd_sweep(args):
+    from .results import ResumeError
+    from .spec import StudyError, plan
+    from .sweep import default_fmus, sweep
+
+    try:
+        study = _study_from_args(args)
+        plant, controller = default_fmus(args.plant or study.plant, args.controller or study.controller, args.dist)
+        if args.dry_run:
+            from .fmuinfo import read_model_info
+
+            runs = plan(study, read_model_info(plant), read_model_info(controller))
+            for r in runs:
+                print(r.run_id, " ".join(f"{k}={v!r}" for k, v in r.axes.items()))
+            print(f"{len(runs)} runs", file=sys.stderr)
+            return 0
+        table = sweep(
+            study,
+            args.out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            plant=plant,
+            controller=controller,
+            progress=False if args.quiet else None,
+            batch_size=args.batch_size,
+            retry_failed=args.retry_failed,
+            flush_rows=args.flush_rows,
+        )
+    except StudyError as e:
+        print("webtension-cosim sweep: the study was refused before any run:", file=sys.stderr)
+        for p in e.problems:
+            print(f"  {p}", file=sys.stderr)
+        return 2
+    except ResumeError as e:
+        print(f"webtension-cosim sweep: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    print(f"wrote {args.out}: {table.num_rows} rows")
+    return _report(table, args, study, plant, controller)
+
+
+def _report(table, args, study=None, plant=None, controller=None):
+    from . import report
+
+    print(report.summary_text(table, args.metric, args.top))
+    if args.no_plots:
+        return 0
+    folder = Path(args.plots) if args.plots else Path(args.out).with_name(Path(args.out).stem + "_plots")
+    folder.mkdir(parents=True, exist_ok=True)
+    images = [
+        report.plot_metrics_vs_axes(table, folder / "metrics_vs_axes.png"),
+        report.plot_heatmap(table, folder / "heatmap.png", args.metric),
+    ]
+    if study is not None:
+        from .fmuinfo import read_model_info
+        from .spec import plan
+        from .sweep import run_locally
+
+        ok, _ = report.ranked(table, args.metric)
+        if ok:
+            runs = {r.run_id: r for r in plan(study, read_model_info(plant), read_model_info(controller))}
+            picked = [runs[ok[0]["run_id"]]] + ([runs[ok[-1]["run_id"]]] if len(ok) > 1 else [])
+            traj = run_locally(study, picked, plant, controller)
+            labels = {picked[0].run_id: "best"} | ({picked[-1].run_id: "worst"} if len(picked) > 1 else {})
+            t_ref = {
+                r.run_id: r.values.get("controller.tension_ref", read_model_info(controller).start("tension_ref"))
+                for r in picked
+            }
+            images.append(report.plot_best_worst(traj, labels, t_ref, folder / "best_worst.png"))
+    images = [p for p in images if p]
+    page = report.write_html(table, images, folder / "report.html", args.metric)
+    print("plots: " + ", ".join(str(p) for p in images) + f"; {page}")
+    return 0
+
+
+def cmd_report(args):
+    from .results import read_table
+
+    table = read_table(args.table)
+    args.out = args.table
+    return _report(table, args)
+
+
+# ------------------------------------------------------------------------------ other
+
+
+def cmd_study(args):
+    from .study import main
+
+    return main(args.rest)
+
+
+def cmd_ssp(args):
+    from .ssp import main
+
+    return main(args.rest)
+
+
+def cmd_info(args):
+    from .fmuinfo import read_model_info
+
+    info = read_model_info(args.fmu)
+    print(f"{info.model_name}  guid {info.guid}")
+    print(f"{'name':22} {'causality':10} {'type':8} {'unit':10} {'start':>14} {'min':>8} {'max':>8}")
+    for v in info.variables.values():
+        if args.all or v.causality in ("parameter", "input"):
+            start = "" if v.start is None else f"{v.start!r}"
+            lo = "" if v.min is None else f"{v.min!r}"
+            hi = "" if v.max is None else f"{v.max!r}"
+            print(f"{v.name:22} {v.causality:10} {v.type:8} {v.unit or '':10} {start:>14} {lo:>8} {hi:>8}")
+    return 0
+
+
+def cmd_units(args):
+    from .units import describe_dims, table
+
+    for u in table().values():
+        print(f"{u.name:12} = {u.factor!r:>22} x SI   [{describe_dims(u.dims)}]")
+    return 0
+
+
+def parser():
+    ap = argparse.ArgumentParser(
+        prog="webtension-cosim",
+        description="Co-simulation of WebPlant.fmu and TensionController.fmu with FMPy: one run, batch "
+        "studies in parallel with Dask, the paper's start-up study, the SSP. Values are SI unless they carry "
+        "a unit ('0.5 kgf', '4.9 N', '1.2x' for a factor on the base value).",
+        epilog="See docs/studies.md for the study format, the units, the metrics and the result table.",
+    )
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("run", help="one run, its metrics, optionally its trajectory as CSV or Parquet")
+    p.add_argument("--case", default="Case4", choices=list(CASES), help="the paper's case (default Case4)")
+    p.add_argument(
+        "--set", action="append", metavar="NAME=VALUE", help="a start value, e.g. controller.tension_ref='0.3 kgf'"
+    )
+    _time_args(p, "10 s", "1 ms")
+    p.add_argument("--record", help="comma-separated <instance>.<variable> to write (default: all outputs)")
+    p.add_argument("--out", help="trajectory file: .csv or .parquet (a time column + one per variable)")
+    _fmu_args(p)
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser(
+        "sweep",
+        help="a batch study in parallel with Dask: a Parquet table, a progress bar, plots; resumable",
+        description="Run a study (a TOML file, or inline --case/--set/--sample) on a local Dask cluster "
+        "(--workers) or an existing one (--scheduler). Bad input is refused before any run. Run the same "
+        "command again after an interruption: only the missing runs run.",
+    )
+    p.add_argument("study", nargs="?", help="study file (TOML, docs/studies.md); inline options add to it")
+    p.add_argument("--case", choices=list(CASES), help="base case (default Case4)")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=V[,V...]",
+        help="one value: fixed for every run; several (comma-separated): a grid axis",
+    )
+    p.add_argument("--sample", action="append", metavar="NAME=LOW..HIGH", help="a sampled axis (with --samples)")
+    p.add_argument("--samples", type=int, help="number of samples of the sampled axes")
+    p.add_argument("--method", choices=("lhs", "mc"), help="Latin hypercube (default) or Monte Carlo")
+    p.add_argument("--seed", type=int, help="seed of the samples (default 0)")
+    _time_args(p)
+    p.add_argument("--record", help="trajectories to keep per run (comma-separated), in <out>.trajectories/")
+    p.add_argument("--out", default="study.parquet", help="result table, .parquet (default study.parquet)")
+    g = p.add_argument_group("cluster")
+    g.add_argument("--workers", type=int, help="worker processes of a local cluster (default: one per core)")
+    g.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    g.add_argument("--batch-size", type=int, help="runs per Dask task (default: automatic, at most 4)")
+    g.add_argument("--flush-rows", type=int, default=16, help="write the rows every N runs (default 16) or 2 s")
+    p.add_argument("--retry-failed", action="store_true", help="run the failed runs of an earlier attempt again")
+    p.add_argument("--dry-run", action="store_true", help="list the runs and their ids, run nothing")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (it is off anyway when not on a terminal)")
+    _report_args(p)
+    _fmu_args(p)
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("report", help="the summary and plots of a result table (again)")
+    p.add_argument("table", help="the study's .parquet")
+    _report_args(p)
+    p.set_defaults(func=cmd_report)
+
+    for name, fn, text in (
+        ("study", cmd_study, "the paper's start-up study: table, summary.txt/json and PNGs (the main job)"),
+        ("ssp", cmd_ssp, "write WebTensionSystem.ssp (both FMUs, connections, a parameter set per case)"),
+    ):
+        p = sub.add_parser(name, help=text, add_help=False)
+        p.add_argument("rest", nargs=argparse.REMAINDER, help=f"the options of {name} (see {name} --help)")
+        p.set_defaults(func=fn)
+
+    p = sub.add_parser("info", help="the variables of an FMU: causality, type, unit, start, min, max")
+    p.add_argument("fmu")
+    p.add_argument("--all", action="store_true", help="outputs and locals too, not only what a study can set")
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("units", help="the units a value may carry (units.toml)")
+    p.set_defaults(func=cmd_units)
+    return ap
+
+
+def _report_args(p):
+    g = p.add_argument_group("summary")
+    g.add_argument("--metric", default="rms_dev", help="metric to rank the runs by (default rms_dev)")
+    g.add_argument("--top", type=int, default=5, help="how many best and worst runs to show (default 5)")
+    g.add_argument("--plots", help="folder for the PNGs and report.html (default <out>_plots/)")
+    g.add_argument("--no-plots", action="store_true")
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args) or 0
+    except (FileNotFoundError, ValueError) as e:
+        from .spec import StudyError
+
+        if isinstance(e, StudyError) and len(e.problems) > 1:
+            print(f"webtension-cosim {args.command}: refused before any run:", file=sys.stderr)
+            for p in e.problems:
+                print(f"  {p}", file=sys.stderr)
+        else:
+            print(f"webtension-cosim {args.command}: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
