@@ -275,6 +275,7 @@ class _Resolver:
         self.study = study
         self.infos = infos
         self.problems = []
+        self.bad_names = set()
         self.case_si = {}
         if study.case not in CASES:
             self.problems.append(f"case {study.case!r}: unknown; known: {', '.join(CASES)}")
@@ -288,6 +289,16 @@ class _Resolver:
             self.case_si[f"controller.{name}"] = value
 
     def variable(self, name: str, where: str):
+        """The variable ``name`` may set, or None (its problem noted once, however many values it has)."""
+        if name in self.bad_names:
+            return None
+        n_before = len(self.problems)
+        v = self._variable(name, where.split(" (")[0])
+        if v is None and len(self.problems) > n_before:
+            self.bad_names.add(name)
+        return v
+
+    def _variable(self, name: str, where: str):
         if not isinstance(name, str) or not _NAME.match(name):
             self.problems.append(f"{where}: {name!r} is not '<plant|controller>.<variable>'")
             return None

@@ -1,0 +1,211 @@
+"""The study format of docs/studies.md: the worked example's runs and ids, the order of the
+runs, the sampling, and the refusals before any run."""
+
+import dataclasses
+import hashlib
+import re
+import struct
+from pathlib import Path
+
+import pytest
+
+from webtension_cosim.spec import (
+    SplitMix64,
+    Study,
+    StudyError,
+    load_study,
+    plan,
+    run_document,
+    study_from_cli,
+    unit_samples,
+)
+
+REPO = Path(__file__).resolve().parent.parent
+DOC = (REPO / "docs" / "studies.md").read_text(encoding="utf-8")
+GUIDS = {"plant": "{00000000-0000-0000-0000-00000000aaaa}", "controller": "{00000000-0000-0000-0000-00000000bbbb}"}
+
+
+def _section(title):
+    start = DOC.index(f"## {title}")
+    end = DOC.find("\n## ", start + 1)
+    return DOC[start : end if end > 0 else None]
+
+
+@pytest.fixture(scope="module")
+def example_infos(plant_info, controller_info):
+    return (
+        dataclasses.replace(plant_info, guid=GUIDS["plant"]),
+        dataclasses.replace(controller_info, guid=GUIDS["controller"]),
+    )
+
+
+def _hex(x):
+    return struct.pack(">d", x).hex()
+
+
+def test_worked_example_file_is_the_documented_one():
+    block = re.search(r"```toml\n(.*?)```", _section("Worked example"), re.S).group(1)
+    assert (REPO / "docs" / "examples" / "example.toml").read_text(encoding="utf-8") == block
+
+
+def test_worked_example_runs_and_ids(example_infos):
+    section = _section("Worked example")
+    table = re.findall(r"^\| (\d+) \| `([0-9a-f]{16})` \| ([0-9.]+) \| ([0-9.]+) \|$", section, re.M)
+    assert len(table) == 4
+    runs = plan(load_study(REPO / "docs" / "examples" / "example.toml"), *example_infos)
+    assert [(str(r.index), r.run_id) for r in runs] == [(i, rid) for i, rid, _, _ in table]
+    for r, (_, _, t_ref, c_u) in zip(runs, table):
+        assert r.values == {"controller.tension_ref": float(t_ref), "plant.C_u": float(c_u)}
+
+
+def test_worked_example_canonical_document_by_hand(example_infos):
+    """The documented document, rebuilt from the rules of "Run ids" without the package,
+    hashes to the documented id; the package writes exactly that document."""
+    section = _section("Worked example")
+    documented = re.search(r"The canonical document of run 0 \(one line\):\n\n```\n(.*?)\n```", section).group(1)
+    t_ref = 0.3 * 9.80665
+    d = _draws(7)
+    assert int(d[0] * 2) == 0  # Fisher-Yates for n = 2 swaps: perm = [1, 0]
+    perm0_u = (1 + d[1]) / 2
+    c_u = 30 * 0.001 + (40 * 0.001 - 30 * 0.001) * perm0_u
+    by_hand = (
+        '{"case":"Case4","fmus":{"controller":"' + GUIDS["controller"] + '","plant":"' + GUIDS["plant"] + '"},'
+        '"format":1,"step_size":"' + _hex(0.001) + '","stop_time":"' + _hex(10.0) + '",'
+        '"values":{"controller.tension_ref":"' + _hex(t_ref) + '","plant.C_u":"' + _hex(c_u) + '"}}'
+    )
+    assert documented == by_hand
+    assert hashlib.sha256(by_hand.encode()).hexdigest()[:16] == "133b56dab53c1b2a"
+    assert run_document("Case4", {"controller.tension_ref": t_ref, "plant.C_u": c_u}, 10.0, 0.001, GUIDS) == by_hand
+    assert _hex(0.001) == "3f50624dd2f1a9fc" and _hex(10.0) == "4024000000000000"
+
+
+def _draws(seed, n=3):
+    """SplitMix64 written out again from the document's formula (an independent copy)."""
+    m = (1 << 64) - 1
+    s, out = seed, []
+    for _ in range(n):
+        s = (s + 0x9E3779B97F4A7C15) & m
+        z = s
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & m
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & m
+        out.append(((z ^ (z >> 31)) >> 11) * 2.0**-53)
+    return out
+
+
+def test_splitmix64_reference_outputs():
+    g = SplitMix64(0)
+    assert [g.next_u64() for _ in range(3)] == [0xE220A8397B1DCDAF, 0x6E789E6AA1B965F4, 0x06C45D188009454F]
+    g = SplitMix64(7)
+    assert [g.next_double() for _ in range(3)] == _draws(7)
+
+
+@pytest.mark.parametrize("n", [1, 7, 50])
+def test_latin_hypercube_has_one_sample_per_stratum(n):
+    u = unit_samples("lhs", n, 3, seed=11)
+    for j in range(3):
+        strata = sorted(int(row[j] * n) for row in u)
+        assert strata == list(range(n))
+    assert unit_samples("lhs", n, 3, seed=11) == u  # seeded
+    assert n == 1 or unit_samples("lhs", n, 3, seed=12) != u
+
+
+def test_monte_carlo_draws_in_documented_order():
+    u = unit_samples("mc", 2, 2, seed=3)
+    assert [x for row in u for x in row] == _draws(3, 4)
+
+
+def test_grid_order_last_axis_fastest_and_duplicates_dropped(plant_info, controller_info):
+    study = study_from_cli("Case4", ["controller.K_pt=0.04,0.05", "controller.T_f=0.01,0.02,0.01"])
+    runs = plan(study, plant_info, controller_info)
+    assert [(r.values["controller.K_pt"], r.values["controller.T_f"]) for r in runs] == [
+        (0.04, 0.01),
+        (0.04, 0.02),
+        (0.05, 0.01),
+        (0.05, 0.02),
+    ]
+    assert [r.index for r in runs] == [0, 1, 2, 3]
+
+
+def test_ids_do_not_depend_on_how_a_value_is_typed(plant_info, controller_info):
+    a = plan(study_from_cli("Case4", ["controller.tension_ref=0.5 kgf,0.3 kgf"]), plant_info, controller_info)
+    b = plan(study_from_cli("Case4", ["controller.tension_ref=4.903325,2.941995"]), plant_info, controller_info)
+    assert [r.run_id for r in a] == [r.run_id for r in b]
+    factor = plan(study_from_cli("Case4", ["controller.C_hat=1.0x,0.5x"]), plant_info, controller_info)
+    assert factor[0].values["controller.C_hat"] == plant_info.start("C_u")
+    assert len({r.run_id for r in a + factor}) == 4
+
+
+def test_inline_and_file_forms_give_the_same_runs(tmp_path, plant_info, controller_info):
+    f = tmp_path / "s.toml"
+    f.write_text(
+        '[study]\ncase = "LC"\nstop_time = 5.0\n[set]\n"plant.e_u" = "1 mm"\n'
+        '[[axis]]\nname = "controller.C_hat"\nvalues = ["0.8x", "1.2x"]\n'
+    )
+    from_file = plan(load_study(f), plant_info, controller_info)
+    inline = plan(
+        study_from_cli("LC", ["plant.e_u=1 mm", "controller.C_hat=0.8x,1.2x"], stop_time=5.0),
+        plant_info,
+        controller_info,
+    )
+    assert [r.run_id for r in from_file] == [r.run_id for r in inline]
+    assert from_file[0].values["plant.e_u"] == 0.001
+
+
+def _refusal(study, plant_info, controller_info):
+    with pytest.raises(StudyError) as e:
+        plan(study, plant_info, controller_info)
+    return e.value.problems
+
+
+def test_refusals_name_the_axis_and_the_value(plant_info, controller_info):
+    problems = _refusal(
+        study_from_cli(
+            "Case4",
+            [
+                "controller.C_hatt=0.8x,1.2x",  # unknown parameter
+                "controller.C_hat=-0.01,0.03",  # below min = 0
+                "controller.tension_ref=0.5 kgf,2 V",  # a unit that does not fit
+                "plant.u_u=1,2",  # an input the controller sets
+                "controller.feedback=1,7",  # above max = 3
+                "controller.inertia_compensation=yes,no",  # not a Boolean
+                "plant.tension=1,2",  # an output
+            ],
+        ),
+        plant_info,
+        controller_info,
+    )
+    text = "\n".join(problems)
+    assert "axis controller.C_hatt:" in text and "no variable 'C_hatt'" in text and "did you mean 'C_hat'" in text
+    assert re.search(r"axis controller.C_hat \(value 1\): '-0.01' is -0.01 N.m, below the FMU's min 0.0", text)
+    assert re.search(r"axis controller.tension_ref \(value 2\): '2 V': unit 'V' .* does not fit 'N'", text)
+    assert "plant.u_u is connected to controller.u_u" in text
+    assert re.search(r"axis controller.feedback \(value 2\): '7' is 7, above the FMU's max 3", text)
+    assert "controller.inertia_compensation is Boolean" in text
+    assert "plant.tension is continuous output" in text
+    assert len(problems) == 8  # every problem, not only the first ("yes" and "no" both)
+
+
+def test_refusals_of_ranges_steps_and_duplicates(plant_info, controller_info):
+    text = "\n".join(
+        _refusal(
+            study_from_cli("Case4", ["controller.C_hat=1,2"], ["controller.C_hat=0.04..0.02", "plant.C_u=1x..2x"]),
+            plant_info,
+            controller_info,
+        )
+    )
+    assert "axis controller.C_hat: given twice" in text
+    assert "range low 0.04 is not below high 0.02" in text
+    assert "sampled axes need samples > 0" in text
+    with pytest.raises(StudyError, match="not a multiple of the controller's sample_period"):
+        plan(Study(step_size=1.5e-3, stop_time=3.0), plant_info, controller_info)
+    with pytest.raises(StudyError, match="not a whole number of steps"):
+        plan(Study(stop_time=1.0005), plant_info, controller_info)
+
+
+def test_unknown_keys_in_a_study_file_are_refused(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text('[study]\ncase = "Case4"\nstop = 3\n[[axis]]\nname = "controller.C_hat"\nvalue = [1]\n[sweep]\n')
+    with pytest.raises(StudyError) as e:
+        load_study(f)
+    text = str(e.value)
+    assert "unknown table [sweep]" in text and "unknown key 'stop'" in text and "value" in text
