@@ -361,6 +361,11 @@ def _report_args(p):
 
 
 def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in ("study", "ssp"):  # their own parsers take every option, --help too
+        from . import ssp, study
+
+        return {"study": study, "ssp": ssp}[argv[0]].main(argv[1:])
     args = parser().parse_args(argv)
     try:
         return args.func(args) or 0

@@ -34,11 +34,12 @@ from __future__ import annotations
 import ctypes
 import shutil
 import time as _time
+from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
 FMI2_OK, FMI2_WARNING = 0, 1
@@ -118,7 +119,44 @@ class Component:
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName=self.name,
         )
-        self.slave.instantiate()
+        # The FMU's log messages are kept (the last few) and put into the MasterError of a
+        # failed call, instead of being printed: a failed run in a study says why it failed.
+        self.log = deque(maxlen=16)
+
+        def logger(env, instance, status, category, message):
+            self.log.append((status, message.decode("utf-8", "replace") if message else ""))
+
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._callbacks = cb  # keep the ctypes callbacks alive as long as the instance
+        self.slave.instantiate(callbacks=cb)
+        self.initialized = False
+
+    def last_message(self) -> str:
+        """The FMU's last warning or error message, if any."""
+        for status, message in reversed(getattr(self, "log", ())):
+            if status >= 1:
+                return message
+        return ""
+
+    def call(self, what: str, fn, *args):
+        """An FMPy call; its failure as a MasterError with the FMU's own message."""
+        try:
+            return fn(*args)
+        except MasterError:
+            raise
+        except Exception as e:  # noqa: BLE001 - FMPy raises FMICallException, ctypes may raise others
+            why = self.last_message()
+            raise MasterError(f"{what} of {self.name} failed" + (f": {why}" if why else f" ({e})")) from None
 
     def set_values(self, values: Mapping):
         """Set start values (parameters, inputs) by name, each with its declared type."""
@@ -153,10 +191,11 @@ class Component:
 
     def free(self):
         if self.slave is not None:
-            try:
-                self.slave.terminate()
-            except Exception:
-                pass
+            if getattr(self, "initialized", False):
+                try:
+                    self.slave.terminate()
+                except Exception:  # noqa: BLE001 - an instance in error may refuse
+                    pass
             self.slave.freeInstance()
             self.slave = None
         if self.unzipdir:
@@ -284,10 +323,9 @@ class System:
             if comp.slave is None:
                 comp.instantiate()
             else:
-                try:
-                    comp.slave.reset()
-                except Exception as e:
-                    raise MasterError(f"fmi2Reset of {name} failed: {e}") from None
+                comp.log.clear()
+                comp.initialized = False
+                comp.call("fmi2Reset", comp.slave.reset)
         self._initialize(start_values or {}, start_time)
 
     def _check_start_values(self, start_values):
@@ -298,15 +336,18 @@ class System:
     def _initialize(self, start_values, start_time):
         for name in self.order:
             comp = self.components[name]
-            comp.slave.setupExperiment(startTime=start_time)
-            comp.set_values(start_values.get(name, {}))
+            comp.call("fmi2SetupExperiment", comp.slave.setupExperiment, None, start_time)
+            comp.call("setting the start values", comp.set_values, start_values.get(name, {}))
         for name in self.order:
-            self.components[name].slave.enterInitializationMode()
+            comp = self.components[name]
+            comp.call("fmi2EnterInitializationMode", comp.slave.enterInitializationMode)
         self._plans = None
         self._build_plans([])
         self._exchange_all()
         for name in self.order:
-            self.components[name].slave.exitInitializationMode()
+            comp = self.components[name]
+            comp.call("fmi2ExitInitializationMode", comp.slave.exitInitializationMode)
+            comp.initialized = True
         self._t0 = start_time
         self._k = 0
         self._h = None
@@ -343,7 +384,11 @@ class System:
     @staticmethod
     def _check(status: int, what: str, comp: Component, t: float):
         if status > FMI2_WARNING:
-            raise MasterError(f"{what} of {comp.name} returned fmi2{_STATUS.get(status, status)} at t = {t:.6f} s")
+            why = comp.last_message()
+            raise MasterError(
+                f"{what} of {comp.name} returned fmi2{_STATUS.get(status, status)} at t = {t:.6f} s"
+                + (f": {why}" if why else "")
+            )
 
     def _exchange_all(self, t: float = 0.0):
         """Read outputs and set connected inputs, FMU by FMU in evaluation order."""
