@@ -45,10 +45,14 @@ from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 FMI2_OK, FMI2_WARNING = 0, 1
 
 # fmi2GetReal/fmi2SetReal(c, vr[], nvr, value[]) and fmi2DoStep(c, t, h, noSetPrior) with
-# plain addresses, so that the fast loop passes Python ints and no ctypes objects
-_GET_REAL = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
+# plain addresses, so that the fast loop passes Python ints and no ctypes objects.  PYFUNCTYPE:
+# the GIL stays held during these short calls.  CFUNCTYPE would release and retake it around
+# each of the 60 000 calls of a 10 s run, and in a Dask worker (an event-loop thread and a
+# profiler beside the task's thread) every retake waits for the other threads: runs took
+# twice as long there.  The FMU's logger callback still works (it runs on this thread).
+_GET_REAL = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
 _SET_REAL = _GET_REAL
-_DO_STEP = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+_DO_STEP = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
 _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 
 
