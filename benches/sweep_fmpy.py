@@ -96,8 +96,9 @@ def main():
         results[n] = r = bench(study, n, plant, controller)
         print(
             f"{n} worker(s): {r['runs']} runs in {r['wall']:.2f} s = {r['rate']:.1f} runs/s "
-            f"(cluster start {r['start']:.1f} s, not counted); per run on a worker: setup {r['setup_med'] * 1e3:.2f} ms "
-            f"(median; first run of a worker {r['setup_max'] * 1e3:.0f} ms), simulation {r['sim_med'] * 1e3:.1f} ms, "
+            f"(cluster start {r['start']:.1f} s, not counted); per run on a worker: "
+            f"setup {r['setup_med'] * 1e3:.2f} ms (median; first run of a worker {r['setup_max'] * 1e3:.0f} ms), "
+            f"simulation {r['sim_med'] * 1e3:.1f} ms, "
             f"whole run {r['run_med'] * 1e3:.1f} ms; workers busy {r['busy'] * 100:.0f} % of the wall time"
         )
     base = results.get(min(results))

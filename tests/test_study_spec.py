@@ -209,3 +209,37 @@ def test_unknown_keys_in_a_study_file_are_refused(tmp_path):
         load_study(f)
     text = str(e.value)
     assert "unknown table [sweep]" in text and "unknown key 'stop'" in text and "value" in text
+
+
+SSV = """<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="g">
+  <ssv:Parameters>
+    <ssv:Parameter name="K_pt"><ssv:Real value="0.05"/></ssv:Parameter>
+    <ssv:Parameter name="T_f"><ssv:Real value="20" unit="ms"/></ssv:Parameter>
+    <ssv:Parameter name="feedback"><ssv:Integer value="1"/></ssv:Parameter>
+  </ssv:Parameters>
+</ssv:ParameterSet>
+"""
+
+
+def test_base_from_an_ssv_file_with_axes_and_points(tmp_path, plant_info, controller_info):
+    (tmp_path / "gains.ssv").write_text(SSV)
+    f = tmp_path / "s.toml"
+    f.write_text(
+        '[ssv]\ncontroller = "gains.ssv"\n'
+        '[[axis]]\nname = "controller.K_pt"\nvalues = ["1.0x", "2.0x"]\n'
+        '[[point]]\n"plant.C_u" = "30 mN.m"\n"plant.C_su" = "35 mN.m"\n'
+        '[[point]]\n"plant.C_u" = "40 mN.m"\n"plant.C_su" = "45 mN.m"\n'
+    )
+    runs = plan(load_study(f), plant_info, controller_info)
+    assert len(runs) == 4
+    for r in runs:  # the .ssv's values are fixed values of every run, the axis replaces its K_pt
+        assert r.values["controller.T_f"] == 20 * 0.001 and r.values["controller.feedback"] == 1
+        assert set(r.axes) == {"plant.C_u", "plant.C_su", "controller.K_pt"}
+    # points outermost, then the grid; "1.0x" of K_pt is the .ssv's value
+    assert [(r.values["plant.C_u"], r.values["controller.K_pt"]) for r in runs] == [
+        (30 * 0.001, 1.0 * 0.05),
+        (30 * 0.001, 2.0 * 0.05),
+        (40 * 0.001, 1.0 * 0.05),
+        (40 * 0.001, 2.0 * 0.05),
+    ]

@@ -212,45 +212,64 @@ def _big_study_args(n_tref=10):
     return ["--set", "controller.C_hat=0.9x,1.0x,1.1x", "--set", f"controller.tension_ref={refs}"]
 
 
+class Cluster:
+    """A `dask scheduler` and `dask worker` processes on loopback, started for one test."""
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self.procs = []
+        self.env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+
+    def _start(self, *args):
+        p = subprocess.Popen(
+            [str(BIN / "dask"), *args], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=self.env
+        )
+        self.procs.append(p)
+        return p
+
+    def scheduler(self, name="scheduler"):
+        import json
+
+        f = self.folder / f"{name}.json"
+        self.scheduler_proc = self._start(
+            "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(f)
+        )
+        _wait_for(f.exists, 60, "the scheduler file")
+        self.address = json.loads(f.read_text())["address"]
+        assert self.address.startswith("tcp://127.0.0.1:")
+        self.file = f
+        return self.address
+
+    def worker(self):
+        return self._start(
+            "worker", "--scheduler-file", str(self.file), "--nthreads", "1", "--no-dashboard", "--no-nanny"
+        )
+
+    def close(self):
+        for p in self.procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGKILL)
+            p.wait(timeout=30)
+
+
+def _sweep_cmd(fmus, out, *extra):
+    return [*CLI, "sweep", *_big_study_args(), "--out", str(out), "--batch-size", "1", "--no-plots"] + [
+        "--dist",
+        str(Path(fmus[0]).parent),
+        *extra,
+    ]
+
+
 def test_external_scheduler_and_workers_survive_a_killed_worker(fmus, tmp_path):
     """`dask scheduler` + two `dask worker` processes on loopback; the study goes through
     --scheduler ADDRESS; one worker is SIGKILLed mid-study and the other finishes it."""
-    sched_file = tmp_path / "scheduler.json"
-    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
-    procs = []
-
-    def start(*args):
-        p = subprocess.Popen(
-            [str(BIN / "dask"), *args], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, cwd=tmp_path
-        )
-        procs.append(p)
-        return p
-
+    cluster = Cluster(tmp_path)
     try:
-        start("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file))
-        _wait_for(sched_file.exists, 60, "the scheduler file")
-        workers = [
-            start(
-                "worker",
-                "--scheduler-file",
-                str(sched_file),
-                "--nthreads",
-                "1",
-                "--no-dashboard",
-                "--no-nanny",
-                "--host",
-                "127.0.0.1",
-            )
-            for _ in range(2)
-        ]
-        import json
-
-        address = json.loads(sched_file.read_text())["address"]
-        assert address.startswith("tcp://127.0.0.1:")
+        address = cluster.scheduler()
+        workers = [cluster.worker(), cluster.worker()]
         out = tmp_path / "ext.parquet"
         study = subprocess.Popen(
-            [*CLI, "sweep", *_big_study_args(), "--scheduler", address, "--out", str(out), "--batch-size", "1"]
-            + ["--flush-rows", "1", "--no-plots", "--dist", str(Path(fmus[0]).parent)],
+            _sweep_cmd(fmus, out, "--scheduler", address, "--flush-rows", "1"),
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -263,20 +282,52 @@ def test_external_scheduler_and_workers_survive_a_killed_worker(fmus, tmp_path):
         ids = table.column("run_id").to_pylist()
         assert len(ids) == 30 and len(set(ids)) == 30
         assert set(table.column("status").to_pylist()) == {"ok"}
-        rows = _rows_in_parts(out)
-        assert len(rows) == 30, "every run written once"
+        assert len(_rows_in_parts(out)) == 30, "every run written once"
         assert "wrote" in stdout and "best 5:" in stdout
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGKILL)
-            p.wait(timeout=30)
+        cluster.close()
+
+
+def test_killed_scheduler_then_resume_on_a_new_cluster(fmus, tmp_path):
+    out = tmp_path / "sched.parquet"
+    first = Cluster(tmp_path)
+    try:
+        address = first.scheduler("first")
+        first.worker()
+        study = subprocess.Popen(
+            _sweep_cmd(fmus, out, "--scheduler", address, "--flush-rows", "1"),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        _wait_for(lambda: len(_rows_in_parts(out)) >= 3 or study.poll() is not None, 120, "the first rows")
+        first.scheduler_proc.send_signal(signal.SIGKILL)
+        _, stderr = study.communicate(timeout=300)
+    finally:
+        first.close()
+    assert study.returncode == 3, stderr
+    assert "the Dask cluster went away" in stderr and "run the same command again" in stderr
+    assert "Traceback" not in stderr
+    before = {r["run_id"]: r for r in _rows_in_parts(out)}
+    assert 3 <= len(before) < 30 and all(r["status"] == "ok" for r in before.values())
+    second = Cluster(tmp_path)
+    try:
+        address = second.scheduler("second")
+        second.worker()
+        r = subprocess.run(_sweep_cmd(fmus, out, "--scheduler", address), capture_output=True, text=True, timeout=300)
+    finally:
+        second.close()
+    assert r.returncode == 0, r.stderr
+    assert f"{len(before)} of 30 runs have a row already" in r.stderr
+    table = pq.read_table(out)
+    assert table.num_rows == 30 and len(set(table.column("run_id").to_pylist())) == 30
+    rows = {row["run_id"]: row for row in table.to_pylist()}
+    assert all(rows[rid]["wall_s"] == row["wall_s"] for rid, row in before.items())
 
 
 def test_sigkill_mid_study_then_resume_runs_only_the_missing(fmus, tmp_path):
     out = tmp_path / "resume.parquet"
-    cmd = [*CLI, "sweep", *_big_study_args(), "--workers", "1", "--out", str(out), "--batch-size", "1"]
-    cmd += ["--flush-rows", "2", "--no-plots", "--dist", str(Path(fmus[0]).parent)]
+    cmd = _sweep_cmd(fmus, out, "--workers", "1", "--flush-rows", "2")
     first = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         _wait_for(lambda: len(_rows_in_parts(out)) >= 4 or first.poll() is not None, 120, "the first rows")

@@ -155,7 +155,7 @@ def _study_from_args(args):
 def cmd_sweep(args):
     from .results import ResumeError
     from .spec import StudyError, plan
-    from .sweep import default_fmus, sweep
+    from .sweep import ClusterLost, default_fmus, sweep
 
     try:
         study = _study_from_args(args)
@@ -188,6 +188,9 @@ def cmd_sweep(args):
     except ResumeError as e:
         print(f"webtension-cosim sweep: {e}", file=sys.stderr)
         return 2
+    except ClusterLost as e:
+        print(f"webtension-cosim sweep: {e}", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         return 130
     print(f"wrote {args.out}: {table.num_rows} rows")

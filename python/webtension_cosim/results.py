@@ -60,6 +60,7 @@ class ResultStore:
         self.description = description
         self.meta = meta or {}
         self.pending = []
+        self.rows_written = 0
         self.last_flush = time.monotonic()
         self.schema = self._schema()
 
@@ -89,6 +90,8 @@ class ResultStore:
     def open(self):
         """Create or check the parts folder; the rows already there (a pyarrow Table)."""
         self.parts.mkdir(parents=True, exist_ok=True)
+        for tmp in self.parts.glob(".*.tmp"):  # a write cut short by a kill: never a part
+            tmp.unlink(missing_ok=True)
         marker = self.parts / "study.json"
         if marker.exists():
             old = json.loads(marker.read_text(encoding="utf-8"))
@@ -146,6 +149,7 @@ class ResultStore:
         table = pa.table(cols, schema=self.schema)
         name = f"part-{time.time_ns():020d}-{os.getpid()}.parquet"
         _atomic_write_table(table, self.parts / name)
+        self.rows_written += len(self.pending)
         self.pending = []
         self.last_flush = time.monotonic()
 

@@ -26,6 +26,10 @@ from .spec import Study, StudyError, axis_names, describe, plan
 from .worker import FMURef, run_batch
 
 
+class ClusterLost(RuntimeError):
+    """The scheduler or the connection to it went away mid-study (the study can be resumed)."""
+
+
 def default_fmus(plant=None, controller=None, dist=None):
     """The FMU paths: given ones, else <dist>/ (WEBTENSION_DIST, else ./dist)."""
     dist = Path(dist or os.environ.get("WEBTENSION_DIST", "dist"))
@@ -69,8 +73,14 @@ def _progress(total, initial, enabled):
 
 
 def _client(workers, scheduler):
+    import logging
+
     import dask
     from distributed import Client, LocalCluster
+
+    # distributed logs a lost scheduler or a closing worker as tracebacks; the study reports
+    # what happened itself (ClusterLost, failed rows)
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
     dask.config.set({"distributed.worker.daemon": False, "logging.distributed": "error"})
     if scheduler:
@@ -154,12 +164,19 @@ def sweep(
                     )
                 )
             futures_batches = {f.key: b for f, b in zip(futures, _batches(todo, size))}
-            from distributed import as_completed
+            from concurrent.futures import CancelledError
+
+            from distributed import KilledWorker, as_completed
 
             for fut in as_completed(futures):
                 try:
                     rows = fut.result()
-                except Exception as e:  # noqa: BLE001 - e.g. KilledWorker: the runs' worker died each time
+                except (CancelledError, OSError, TimeoutError) as e:
+                    # the cluster went away (a killed scheduler, a lost connection): the runs
+                    # without a row stay to do; the same command resumes the study
+                    raise ClusterLost(f"{type(e).__name__}: {e}") from None
+                except Exception as e:  # noqa: BLE001 - the task failed: its runs are failed rows
+                    why = "its worker died each time it ran them" if isinstance(e, KilledWorker) else ""
                     rows = [
                         (
                             {
@@ -167,7 +184,7 @@ def sweep(
                                 "run_index": r.index,
                                 **r.axes,
                                 "status": "failed",
-                                "error": f"{type(e).__name__}: {e}",
+                                "error": f"{type(e).__name__}: {e}" + (f" ({why})" if why else ""),
                             },
                             None,
                         )
@@ -181,6 +198,13 @@ def sweep(
                     bar.set_postfix(failed=failures)
                 if store.due(flush_rows, flush_seconds):
                     store.flush()
+        except ClusterLost as e:
+            store.flush()
+            bar.close()
+            raise ClusterLost(
+                f"the Dask cluster went away ({e}); {store.rows_written} rows are kept in {store.parts}: "
+                "run the same command again (with a running scheduler) to finish"
+            ) from None
         except KeyboardInterrupt:
             store.flush()
             bar.close()
@@ -214,4 +238,4 @@ def run_locally(study: Study, runs, plant, controller, record=("plant.tension",)
     return out
 
 
-__all__ = ["default_fmus", "run_locally", "sweep"]
+__all__ = ["ClusterLost", "default_fmus", "run_locally", "sweep"]
