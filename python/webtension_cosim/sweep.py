@@ -80,7 +80,9 @@ def _client(workers, scheduler):
 
     # distributed logs a lost scheduler or a closing worker as tracebacks; the study reports
     # what happened itself (ClusterLost, failed rows)
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    for name in ["distributed", *logging.root.manager.loggerDict]:
+        if name.startswith("distributed"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
 
     dask.config.set({"distributed.worker.daemon": False, "logging.distributed": "error"})
     if scheduler:
