@@ -6,10 +6,12 @@
 The study: the 10 s Case 4 start-up at 1 ms, a grid of the observer's b_hat and C_hat
 (0.6x-1.4x of the plant's nominal friction) and the set point t_ref (0.3-0.8 kgf):
 5 x 5 x 8 = 200 runs.  For each worker count a fresh LocalCluster is started (its start-up is
-reported apart), the study runs through sweep() into a fresh output, and the figures are:
+reported apart), the study runs through sweep() into a fresh output twice: cold (the workers
+import the package and get and unpack the FMUs on their first task) and warm (the same 200
+runs again into another output, on the same workers).  The figures:
 
 - runs/s: 200 / the wall time of sweep() (validation, sending the FMUs, every run, writing the
-  rows and the table; the cluster's start-up excluded);
+  rows and the table; the cluster's start-up excluded), cold and warm;
 - speedup: runs/s with N workers over runs/s with 1;
 - per run (medians over the table's rows, measured on the workers): setup (start values and
   fmi2Reset, or the first instantiation) and simulation (the coupled 10 s + metrics).
@@ -51,21 +53,24 @@ def bench(study, workers, plant, controller):
         n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
     )
     start = time.perf_counter() - t0
+    walls = []
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            t1 = time.perf_counter()
-            table = sweep(
-                study,
-                Path(tmp) / "bench.parquet",
-                scheduler=cluster.scheduler_address,
-                plant=plant,
-                controller=controller,
-                progress=False,
-                log=lambda m: None,
-            )
-            wall = time.perf_counter() - t1
+            for attempt in ("cold", "warm"):
+                t1 = time.perf_counter()
+                table = sweep(
+                    study,
+                    Path(tmp) / f"{attempt}.parquet",
+                    scheduler=cluster.scheduler_address,
+                    plant=plant,
+                    controller=controller,
+                    progress=False,
+                    log=lambda m: None,
+                )
+                walls.append(time.perf_counter() - t1)
     finally:
         cluster.close()
+    cold, wall = walls
     ok = pc.equal(table.column("status"), "ok")
     assert pc.all(ok).as_py(), "every run ok"
     setup = table.column("setup_s").to_pylist()
@@ -76,6 +81,8 @@ def bench(study, workers, plant, controller):
         "start": start,
         "wall": wall,
         "rate": table.num_rows / wall,
+        "cold_wall": cold,
+        "cold_rate": table.num_rows / cold,
         "setup_med": statistics.median(setup),
         "setup_max": max(setup),
         "sim_med": statistics.median(sim),
@@ -95,8 +102,9 @@ def main():
     for n in args.workers:
         results[n] = r = bench(study, n, plant, controller)
         print(
-            f"{n} worker(s): {r['runs']} runs in {r['wall']:.2f} s = {r['rate']:.1f} runs/s "
-            f"(cluster start {r['start']:.1f} s, not counted); per run on a worker: "
+            f"{n} worker(s): {r['runs']} runs in {r['wall']:.2f} s = {r['rate']:.1f} runs/s warm, "
+            f"{r['cold_wall']:.2f} s = {r['cold_rate']:.1f} runs/s cold "
+            f"(cluster start {r['start']:.1f} s, not counted); per run on a worker (warm): "
             f"setup {r['setup_med'] * 1e3:.2f} ms (median; first run of a worker {r['setup_max'] * 1e3:.0f} ms), "
             f"simulation {r['sim_med'] * 1e3:.1f} ms, "
             f"whole run {r['run_med'] * 1e3:.1f} ms; workers busy {r['busy'] * 100:.0f} % of the wall time"
@@ -104,7 +112,12 @@ def main():
     base = results.get(min(results))
     for n, r in results.items():
         if n != min(results):
-            print(f"speedup {min(results)} -> {n} workers: {r['rate'] / base['rate']:.2f}x")
+            print(
+                f"speedup {min(results)} -> {n} workers: {r['rate'] / base['rate']:.2f}x warm, "
+                f"{r['cold_rate'] / base['cold_rate']:.2f}x cold"
+            )
+    load = open("/proc/loadavg").read().split()[:3] if Path("/proc/loadavg").exists() else "?"
+    print(f"load average during the benchmark: {' '.join(load)} (on {__import__('os').cpu_count()} cores)")
 
 
 if __name__ == "__main__":
