@@ -239,8 +239,10 @@ def start_values(scenario: Scenario, plant_info, controller_info) -> dict:
     R_u0 = value("R_u0", plant, plant_defaults, controller_defaults)
     feedback = value("feedback", controller, controller_defaults)
     t0 = initial_tension(t_ref, C_s, C_hat, R_u0, load_cell=feedback == LOAD_CELL)
-    if "tension_0" in plant_defaults or "tension_0" in plant:
-        plant.setdefault("tension_0", t0)
+    if "tension_0" in plant:
+        t0 = plant["tension_0"]  # given: the controller's first load-cell reading follows it
+    elif "tension_0" in plant_defaults:
+        plant["tension_0"] = t0
     # The controller's inputs at the start, for masters that do not propagate
     # outputs during initialization (rolls at rest, load cell reading t(0)).
     controller.setdefault("tension_meas", t0)
