@@ -191,6 +191,12 @@ def test_local_cluster_study_equals_serial_runs(fmus, tmp_path):
     assert pq.read_table(out).schema.metadata[b"webtension.study"]
     # the axis columns are SI: 0.3 kgf in N
     assert sorted(set(table.column("controller.tension_ref").to_pylist())) == [0.3 * 9.80665, 0.5 * 9.80665]
+    # the summary and plots again from the table alone
+    r = subprocess.run([*CLI, "report", str(out), "--plots", str(tmp_path / "plots")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "8 runs (4 ok, 4 failed)" in r.stdout and "best 4:" in r.stdout and "failed (4):" in r.stdout
+    for png in ("metrics_vs_axes.png", "heatmap.png"):
+        assert (tmp_path / "plots" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def _wait_for(predicate, timeout, what):

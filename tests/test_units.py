@@ -67,3 +67,13 @@ def test_scenario_overrides_as_dict_with_units(fmus):
     assert sv["plant"]["e_u"] == 1 * 0.001
     assert sv["controller"]["C_hat"] == 0.8 * plant.start("C_u")  # the case's C_hat = plant C_u
     assert sv["controller"]["u_max"] == 9000 * 0.001
+
+
+def test_a_given_initial_tension_is_kept_and_the_load_cell_reading_follows(fmus):
+    plant, controller = (read_model_info(p) for p in fmus)
+    sv = start_values(Scenario("Case4", plant={"tension_0": "0.6 kgf"}), plant, controller)
+    assert sv["plant"]["tension_0"] == 0.6 * 9.80665 == sv["controller"]["tension_meas"]
+    derived = start_values(Scenario("Case1", controller={"C_hat": 0.0}), plant, controller)
+    # MODEL.md §5: t(0) = t_ref + (C_su - C_hat) / R_u0 with the plant's declared C_su and R_u0
+    expected = 4.903325 + (plant.start("C_su") - 0.0) / plant.start("R_u0")
+    assert derived["plant"]["tension_0"] == expected == derived["controller"]["tension_meas"]
