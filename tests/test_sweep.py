@@ -409,3 +409,22 @@ def test_sweep_refuses_bad_input_before_any_run(fmus, tmp_path):
     assert "axis controller.C_hat (value 2): '-1'" in r.stderr and "below the FMU's min" in r.stderr
     assert "axis controller.tension_ref (value 2): '3 m'" in r.stderr and "does not fit 'N'" in r.stderr
     assert not out.exists() and not Path(str(out) + ".parts").exists()
+
+
+def test_failed_runs_run_again_only_with_retry_failed(fmus, tmp_path):
+    study = study_from_cli("Case4", ["plant.max_step=2.5e-4,1e-9"], stop_time=1.0)
+    out = tmp_path / "retry.parquet"
+    logs = []
+    kw = dict(workers=1, plant=fmus[0], controller=fmus[1], progress=False, log=logs.append)
+    first = sweep(study, out, **kw)
+    assert first.column("status").to_pylist() == ["ok", "failed"]
+    again = sweep(study, out, **kw)  # every run has a row: nothing runs
+    assert logs[-1].endswith("2 of 2 runs have a row already; running the other 0")
+    assert again.column("wall_s").to_pylist() == first.column("wall_s").to_pylist()
+    retried = sweep(study, out, retry_failed=True, **kw)
+    assert logs[-1].endswith("1 of 2 runs have a row already; running the other 1")
+    rows = _rows_in_parts(out)
+    assert len(rows) == 3  # the failed run has two rows now; the table keeps the last written
+    assert retried.num_rows == 2 and retried.column("status").to_pylist() == ["ok", "failed"]
+    failed = [r for r in rows if r["status"] == "failed"]
+    assert retried.to_pylist()[1]["wall_s"] == failed[-1]["wall_s"] != failed[0]["wall_s"]
