@@ -18,7 +18,7 @@ import shutil
 import tempfile
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,7 +37,7 @@ class FMURef:
 
     name: str
     sha256: str
-    data: bytes
+    data: bytes = field(repr=False)
 
     @classmethod
     def from_path(cls, path) -> FMURef:
@@ -174,12 +174,18 @@ class Runner:
             self.system = None
 
 
+def _key(ref) -> str:
+    # (not getattr(ref, "sha256", str(ref)): the default would be made every time, and the
+    # str() of a megabyte of FMU bytes costs tens of milliseconds)
+    return ref.sha256 if isinstance(ref, FMURef) else os.fspath(ref)
+
+
 def runner_for(plant_ref, controller_ref, reuse=True) -> Runner:
     """This thread's Runner for these FMUs (made on first use, then kept)."""
     cache = getattr(_LOCAL, "runners", None)
     if cache is None:
         cache = _LOCAL.runners = {}
-    key = (getattr(plant_ref, "sha256", str(plant_ref)), getattr(controller_ref, "sha256", str(controller_ref)), reuse)
+    key = (_key(plant_ref), _key(controller_ref), reuse)
     r = cache.get(key)
     if r is None:
         r = cache[key] = Runner(fmu_file(plant_ref), fmu_file(controller_ref), reuse=reuse)
