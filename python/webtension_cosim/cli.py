@@ -69,7 +69,9 @@ def cmd_run(args):
     if args.record:
         record = tuple(r.strip() for r in args.record.split(","))
     else:
-        record = tuple(n for n in RECORD if n.split(".", 1)[1] in runner.plant_info.variables or n.startswith("c"))
+        infos = {"plant": runner.plant_info, "controller": runner.controller_info}
+        # every output the start-up study records that these FMUs have (a third-party plant may have fewer)
+        record = tuple(n for n in RECORD if n.split(".", 1)[1] in infos[n.split(".", 1)[0]].variables)
     study = study.with_(record=record if args.out else ())
     try:
         [r] = plan(study, runner.plant_info, runner.controller_info)
