@@ -374,6 +374,11 @@ def main(argv=None):
     args = parser().parse_args(argv)
     try:
         return args.func(args) or 0
+    except BrokenPipeError:  # `... | head`: the reader has gone, nothing to report
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (FileNotFoundError, ValueError) as e:
         from .spec import StudyError
 
