@@ -75,7 +75,6 @@ def _progress(total, initial, enabled):
 def _client(workers, scheduler):
     import logging
 
-    import dask
     from distributed import Client, LocalCluster
 
     # distributed logs a lost scheduler or a closing worker as tracebacks; the study reports
@@ -84,7 +83,6 @@ def _client(workers, scheduler):
         if name.startswith("distributed"):
             logging.getLogger(name).setLevel(logging.CRITICAL)
 
-    dask.config.set({"distributed.worker.daemon": False, "logging.distributed": "error"})
     if scheduler:
         return Client(scheduler, timeout="30s"), None
     n = workers or os.cpu_count() or 1
