@@ -84,7 +84,10 @@ def _client(workers, scheduler):
             logging.getLogger(name).setLevel(logging.CRITICAL)
 
     if scheduler:
-        return Client(scheduler, timeout="30s"), None
+        try:
+            return Client(scheduler, timeout="30s"), None
+        except (OSError, TimeoutError) as e:
+            raise ClusterLost(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(
         n_workers=n,
