@@ -8,7 +8,7 @@ import pytest
 
 from webtension_cosim.master import MasterError, System
 from webtension_cosim.scenarios import PLANT_CONTROLLER, RECORD, Scenario
-from webtension_cosim.simulation import check_step_size, make_system, simulate
+from webtension_cosim.simulation import make_system, simulate
 
 
 def test_order_follows_model_structure(fmus):
@@ -48,10 +48,14 @@ def test_bumpless_start_from_initial_outputs(fmus):
     assert r["controller.u_r"][0] == pytest.approx(R_r0 * r["plant.tension"][0] / K_r, rel=1e-9)
 
 
-def test_refuses_step_not_multiple_of_sample_period(fmus):
-    with pytest.raises(ValueError, match="multiple"):
-        make_system(Scenario(step_size=1.5e-3), *fmus)
-    check_step_size(3e-3, 1e-3)  # a multiple is fine
+def test_a_stop_time_off_the_step_grid_ends_with_a_shorter_step(fmus):
+    s = make_system(Scenario(step_size=0.3e-3), *fmus)
+    try:
+        r = s.run(0.01, 0.3e-3, record=["plant.tension"])
+    finally:
+        s.terminate()
+    assert r["time"][-1] == 0.01 and len(r) == 35  # 33 whole steps of 0.3 ms and one of 0.1 ms
+    assert np.all(np.diff(r["time"]) > 0)
 
 
 def test_refuses_unknown_variable(fmus):

@@ -9,8 +9,8 @@ FMU state."""
 import numpy as np
 import pytest
 
-from harness.scenarios import RECORD, Scenario
-from harness.simulation import make_system, simulate, window
+from webtension_cosim.scenarios import RECORD, Scenario
+from webtension_cosim.simulation import make_system, simulate, window
 
 C_U = 0.034323  # N·m, the plant's default Coulomb friction (docs/model.md §4)
 K_PT = 0.04413  # V/N, the default tension gain

@@ -412,7 +412,8 @@ class System:
         Returns a structured array with one row per communication point from
         the current time to ``stop_time`` (both included).  Each row holds the
         values at that point after the exchange (plant outputs and the
-        controller outputs computed from them).
+        controller outputs computed from them).  When ``stop_time`` is not a whole
+        number of steps away, the last step is shorter and ends exactly at ``stop_time``.
         """
         if self.time is None:
             raise MasterError("initialize() first")
@@ -420,8 +421,19 @@ class System:
             raise ValueError(f"step_size must be positive, got {step_size}")
         n_float = (stop_time - self.time) / step_size
         n = int(round(n_float))
-        if n < 0 or abs(n - n_float) > 1e-6:
-            raise ValueError(f"stop time {stop_time} is not a whole number of steps of {step_size} s from {self.time}")
+        if n_float < -1e-6:
+            raise ValueError(f"stop time {stop_time} s is before the current time {self.time} s")
+        if abs(n - n_float) > 1e-6:
+            # whole steps, then one shorter step to stop_time
+            n = int(np.floor(n_float))
+            if self._h != step_size:
+                self._t0, self._k, self._h = self.time, 0, step_size
+            grid = self._t0 + (self._k + np.arange(n + 1)) * step_size
+            times = np.append(grid, stop_time)
+            steps = [step_size] * n + [stop_time - grid[-1]]
+            out = self._run_points(times, steps, list(record), profile)
+            self._t0, self._k, self._h = stop_time, 0, None
+            return out
         # Communication points are start_time + k * step_size with k counted from the
         # start, so that a run split in pieces (or replayed from a saved state) meets
         # exactly the same floating-point times as an uninterrupted one.
@@ -432,6 +444,13 @@ class System:
             return self._run_direct(n, step_size, record)
         if self._record_key != tuple(record):
             self._build_plans(record)
+        self._loop_times = None
+        return self._loop(n, record, profile, step_size)
+
+    def _loop(self, n: int, record: list, profile: bool, step_size: float | None = None) -> np.ndarray:
+        """The generic loop over n steps: on the grid ``t0 + k step_size`` or, when
+        ``_loop_times`` is set, over those points with the steps ``_loop_steps``."""
+        times, steps = getattr(self, "_loop_times", None), getattr(self, "_loop_steps", None)
         order = [self._plans[name] for name in self.order]
         routes = [self._routes[name] for name in self.order]
         set_targets = [list({id(d): d for d, _, _ in self._routes[name]}.values()) for name in self.order]
@@ -444,7 +463,10 @@ class System:
         fmu_time = 0.0
 
         for k in range(n + 1):
-            t = t0 + (k0 + k) * step_size
+            if times is None:
+                t, h = t0 + (k0 + k) * step_size, step_size
+            else:
+                t, h = float(times[k]), (steps[k] if k < n else 0.0)
             if jacobi:
                 # outputs were read after the previous step; connections carry them now
                 if k == 0:
@@ -489,24 +511,52 @@ class System:
             for p in order:
                 if profile:
                     c0 = clock()
-                    st = p.do_step(p.c, t, step_size, 0)
+                    st = p.do_step(p.c, t, h, 0)
                     fmu_time += clock() - c0
                 else:
-                    st = p.do_step(p.c, t, step_size, 0)
+                    st = p.do_step(p.c, t, h, 0)
                 if st > 1:
                     check(st, "fmi2DoStep", p.comp, t)
             if jacobi:
                 for p in order:
                     if p.n_out:
-                        check(p.get_real(p.c, p.out_vr, p.n_out, p.out_buf), "fmi2GetReal", p.comp, t + step_size)
-        self._k = k0 + n
-        self.time = t0 + self._k * step_size
+                        check(p.get_real(p.c, p.out_vr, p.n_out, p.out_buf), "fmi2GetReal", p.comp, t + h)
+        if times is None:
+            self._k = k0 + n
+            self.time = t0 + self._k * step_size
+        else:
+            self.time = float(times[-1])
         self.fmu_seconds += fmu_time
         dtype = [("time", np.float64)] + [(name, np.float64) for name in record]
         out = np.empty(n + 1, dtype=dtype)
         for c, (name, _) in enumerate(dtype):
             out[name] = data[:, c]
         return out
+
+    def run_points(self, times: Sequence[float], record: Sequence[str] = (), profile: bool = False) -> np.ndarray:
+        """Simulate along the communication points ``times`` (the first is the current time;
+        increasing): a variable-step master. Each step is ``times[k+1] - times[k]``."""
+        if self.time is None:
+            raise MasterError("initialize() first")
+        times = np.asarray(times, dtype=np.float64)
+        if len(times) < 1 or abs(times[0] - self.time) > 1e-9 * max(1.0, abs(self.time)):
+            raise ValueError(f"the first communication point must be the current time {self.time} s")
+        steps = np.diff(times)
+        if np.any(~(steps > 0)):
+            raise ValueError("communication points must increase")
+        out = self._run_points(times, [float(h) for h in steps], list(record), profile)
+        self._t0, self._k, self._h = float(times[-1]), 0, None
+        return out
+
+    def _run_points(self, times, steps, record: list, profile: bool) -> np.ndarray:
+        """The generic loop (Gauss-Seidel or Jacobi) over given points and steps."""
+        if self._record_key != tuple(record):
+            self._build_plans(record)
+        self._loop_times, self._loop_steps = times, steps
+        try:
+            return self._loop(len(steps), record, profile)
+        finally:
+            self._loop_times = self._loop_steps = None
 
     # ------------------------------------------------------------------ fast path
     def _direct_plan(self, record: Sequence[str]):

@@ -20,26 +20,9 @@ from .master import System
 from .scenarios import PLANT_CONTROLLER, RECORD, Scenario, start_values
 
 
-def check_step_size(step_size: float, sample_period: float):
-    """The communication step must be a whole multiple of the controller's sample period.
-
-    The one place that knows this rule of today's TensionController.fmu; it goes when the
-    controller takes any step.
-    """
-    ratio = step_size / sample_period
-    if step_size <= 0 or round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9:
-        raise ValueError(
-            f"communication step {step_size} s is not a multiple of the controller's sample_period {sample_period} s"
-        )
-
-
 def scenario_start_values(scenario: Scenario, plant, controller) -> dict:
-    """{instance: {name: value}} for ``scenario`` with these FMUs, after checking the step."""
-    plant_info, controller_info = read_model_info(plant), read_model_info(controller)
-    starts = start_values(scenario, plant_info, controller_info)
-    sample_period = starts["controller"].get("sample_period", controller_info.start("sample_period"))
-    check_step_size(scenario.step_size, sample_period)
-    return starts
+    """{instance: {name: value}} for ``scenario`` with these FMUs."""
+    return start_values(scenario, read_model_info(plant), read_model_info(controller))
 
 
 def make_system(

@@ -496,15 +496,6 @@ def plan(study: Study, plant_info, controller_info) -> list[Run]:
     if problems:
         raise StudyError(problems)
 
-    # the step rule of today's controller, before any run (simulation.check_step_size)
-    from .simulation import check_step_size
-
-    sample_period = fixed_si.get("controller.sample_period", controller_info.start("sample_period"))
-    try:
-        check_step_size(study.step_size, sample_period)
-    except ValueError as e:
-        raise StudyError(str(e)) from None
-
     samples = [{}]
     if sampled_axes:
         samples = []
