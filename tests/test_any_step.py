@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from webtension_cosim.scenarios import REFERENCE_KGF, REFERENCE_TIMES, Scenario, from_kgf
 from webtension_cosim.simulation import make_system, simulate, value_at
 
