@@ -196,8 +196,7 @@ def test_refusals_of_ranges_steps_and_duplicates(plant_info, controller_info):
     assert "axis controller.C_hat: given twice" in text
     assert "range low 0.04 is not below high 0.02" in text
     assert "sampled axes need samples > 0" in text
-    with pytest.raises(StudyError, match="not a multiple of the controller's sample_period"):
-        plan(Study(step_size=1.5e-3, stop_time=3.0), plant_info, controller_info)
+    assert plan(Study(step_size=1.5e-3, stop_time=3.0), plant_info, controller_info)  # any step the FMUs take
     with pytest.raises(StudyError, match="not a whole number of steps"):
         plan(Study(stop_time=1.0005), plant_info, controller_info)
 

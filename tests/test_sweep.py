@@ -36,7 +36,7 @@ RUNS = [
     ("Case4", {"plant.e_u": 1e-3, "plant.W_u": 12.0, "controller.C_hat": 0.8 * 0.034323275}),
     ("Case1", {"controller.u_max": 2.2, "plant.noise_lc": 0.05, "plant.noise_seed": 3}),
 ]
-FAILING = ("Case4", {"plant.max_step": 1e-9})  # refused by the plant at initialization
+FAILING = ("Case4", {"plant.R_u0": 0.01})  # within its bounds, but below R_core: refused at initialization
 
 
 def _run(runner, case, values, stop=3.0):
@@ -76,7 +76,7 @@ def test_a_failed_run_is_a_row_and_the_next_run_is_unaffected(fmus, fresh):
         _run(runner, *RUNS[0])
         row, _ = runner.run({"index": 0, "run_id": "x", "values": FAILING[1], "axes": {}}, _settings())
         assert row["status"] == "failed"
-        assert "max_step" in row["error"] and "must be >=" in row["error"], row["error"]
+        assert "R_u0" in row["error"] and "R_core" in row["error"], row["error"]
         assert all(math.isnan(row[c]) for c in COLUMNS)
         result = _run(runner, *RUNS[2])
         for name in result.dtype.names:
@@ -167,7 +167,7 @@ def _serial_rows(study, fmus):
 def test_local_cluster_study_equals_serial_runs(fmus, tmp_path):
     study = study_from_cli(
         "Case4",
-        ["controller.C_hat=0.8x,1.2x", "controller.tension_ref=0.3 kgf,0.5 kgf", "plant.max_step=2.5e-4,1e-9"],
+        ["controller.C_hat=0.8x,1.2x", "controller.tension_ref=0.3 kgf,0.5 kgf", "plant.R_u0=0.035,0.01"],
         stop_time=3.0,
         record=("plant.tension",),
     )
@@ -179,8 +179,8 @@ def test_local_cluster_study_equals_serial_runs(fmus, tmp_path):
     for row in table.to_pylist():
         ref, traj = serial[row["run_id"]]
         assert row["status"] == ref["status"]
-        if row["plant.max_step"] == 1e-9:
-            assert row["status"] == "failed" and "max_step" in row["error"]
+        if row["plant.R_u0"] == 0.01:
+            assert row["status"] == "failed" and "R_u0" in row["error"]
             continue
         assert row["status"] == "ok" and row["error"] is None
         for c in COLUMNS:
@@ -412,7 +412,7 @@ def test_sweep_refuses_bad_input_before_any_run(fmus, tmp_path):
 
 
 def test_failed_runs_run_again_only_with_retry_failed(fmus, tmp_path):
-    study = study_from_cli("Case4", ["plant.max_step=2.5e-4,1e-9"], stop_time=1.0)
+    study = study_from_cli("Case4", ["plant.R_u0=0.035,0.01"], stop_time=1.0)
     out = tmp_path / "retry.parquet"
     logs = []
     kw = dict(workers=1, plant=fmus[0], controller=fmus[1], progress=False, log=logs.append)
