@@ -35,8 +35,17 @@ fn packaged_model_descriptions_match_the_code() {
         let mut z = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
         let mut xml = String::new();
         z.by_name("modelDescription.xml").unwrap().read_to_string(&mut xml).unwrap();
-        assert_eq!(xml, model_description_of(model).unwrap(), "{model}.fmu was packaged from another build");
+        // The packaged description is the generated one plus generationDateAndTime (not part
+        // of the GUID); one description for every platform's binary.
+        let date = xml.split("generationDateAndTime=\"").nth(1).and_then(|s| s.split('"').next()).unwrap_or("");
+        assert_eq!(
+            xml.replacen(&format!(" generationDateAndTime=\"{date}\""), "", 1),
+            model_description_of(model).unwrap(),
+            "{model}.fmu was packaged from another build"
+        );
+        assert!(date.len() == 20 && date.ends_with('Z'), "{model}.fmu: generationDateAndTime {date:?}");
         assert!(z.by_name(&format!("binaries/linux64/{model}.so")).is_ok());
+        assert!(z.by_name(&format!("binaries/win64/{model}.dll")).is_ok());
         let mut html = String::new();
         z.by_name("documentation/index.html").unwrap().read_to_string(&mut html).unwrap();
         assert!(html.contains("tension") && html.contains("<table>"));
