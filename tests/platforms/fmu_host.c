@@ -316,7 +316,7 @@ static int mode_cosim(int argc, char **argv) {
     const double stop = strtod(argv[2], NULL), h = strtod(argv[3], NULL);
     const long n_steps = lround(stop / h);
     if (!(h > 0) || n_steps < 1 || fabs(n_steps * h - stop) > 1e-9 * stop) die("STOP must be a multiple of STEP");
-    FILE *out = fopen(argv[4], "w");
+    FILE *out = fopen(argv[4], "wb"); /* "b": the same bytes on both platforms */
     if (!out) die("cannot write %s: %s", argv[4], strerror(errno));
 
     Fmu plant, controller;
