@@ -14,6 +14,7 @@ WEBTENSION_TEST_REPRODUCIBLE=1.
 
 from __future__ import annotations
 
+import calendar
 import csv
 import os
 import re
@@ -329,7 +330,10 @@ def test_build_is_reproducible_in_another_folder(tmp_path):
     (copy / ".venv").symlink_to(REPO / ".venv")
     # The same source, date and packager (host code, not part of the binaries); build-fmu's
     # cross build starts from nothing in the new folder.
-    env = dict(os.environ, WEBTENSION_SKIP_SETUP="1", SOURCE_DATE_EPOCH=str(build_epoch()),
+    with zipfile.ZipFile(fmu_path(MODELS[0])) as z:
+        date = re.search(r'generationDateAndTime="([^"]+)"', z.read("modelDescription.xml").decode()).group(1)
+    epoch = calendar.timegm(time.strptime(date, "%Y-%m-%dT%H:%M:%SZ"))  # the date dist/ was built with
+    env = dict(os.environ, WEBTENSION_SKIP_SETUP="1", SOURCE_DATE_EPOCH=str(epoch),
                WEBTENSION_PACKAGER=str(packager))
     subprocess.run([copy / "build-fmu"], cwd=copy, env=env, check=True)
     for model in MODELS:
