@@ -34,22 +34,71 @@ G = 9.80665
 
 #: FMI 2.0 Co-Simulation: the common functions and the CS ones (fmi2Functions.h); each binary
 #: exports exactly these.
-FMI2_FUNCTIONS = frozenset("""
-    fmi2GetTypesPlatform fmi2GetVersion fmi2SetDebugLogging fmi2Instantiate fmi2FreeInstance
-    fmi2SetupExperiment fmi2EnterInitializationMode fmi2ExitInitializationMode fmi2Terminate
-    fmi2Reset fmi2GetReal fmi2GetInteger fmi2GetBoolean fmi2GetString fmi2SetReal
-    fmi2SetInteger fmi2SetBoolean fmi2SetString fmi2GetFMUstate fmi2SetFMUstate
-    fmi2FreeFMUstate fmi2SerializedFMUstateSize fmi2SerializeFMUstate fmi2DeSerializeFMUstate
-    fmi2GetDirectionalDerivative fmi2SetRealInputDerivatives fmi2GetRealOutputDerivatives
-    fmi2DoStep fmi2CancelStep fmi2GetStatus fmi2GetRealStatus fmi2GetIntegerStatus
-    fmi2GetBooleanStatus fmi2GetStringStatus""".split())
+FMI2_FUNCTIONS = frozenset(
+    {
+        "fmi2GetTypesPlatform",
+        "fmi2GetVersion",
+        "fmi2SetDebugLogging",
+        "fmi2Instantiate",
+        "fmi2FreeInstance",
+        "fmi2SetupExperiment",
+        "fmi2EnterInitializationMode",
+        "fmi2ExitInitializationMode",
+        "fmi2Terminate",
+        "fmi2Reset",
+        "fmi2GetReal",
+        "fmi2GetInteger",
+        "fmi2GetBoolean",
+        "fmi2GetString",
+        "fmi2SetReal",
+        "fmi2SetInteger",
+        "fmi2SetBoolean",
+        "fmi2SetString",
+        "fmi2GetFMUstate",
+        "fmi2SetFMUstate",
+        "fmi2FreeFMUstate",
+        "fmi2SerializedFMUstateSize",
+        "fmi2SerializeFMUstate",
+        "fmi2DeSerializeFMUstate",
+        "fmi2GetDirectionalDerivative",
+        "fmi2SetRealInputDerivatives",
+        "fmi2GetRealOutputDerivatives",
+        "fmi2DoStep",
+        "fmi2CancelStep",
+        "fmi2GetStatus",
+        "fmi2GetRealStatus",
+        "fmi2GetIntegerStatus",
+        "fmi2GetBooleanStatus",
+        "fmi2GetStringStatus",
+    }
+)
 
 #: What a linux64 binary may link against: glibc's own libraries only.
-LINUX_LIBS = frozenset({"libc.so.6", "libm.so.6", "libdl.so.2", "libpthread.so.0", "librt.so.1",
-                        "libutil.so.1", "ld-linux-x86-64.so.2", "libgcc_s.so.1"})
+LINUX_LIBS = frozenset(
+    {
+        "libc.so.6",
+        "libm.so.6",
+        "libdl.so.2",
+        "libpthread.so.0",
+        "librt.so.1",
+        "libutil.so.1",
+        "ld-linux-x86-64.so.2",
+        "libgcc_s.so.1",
+    }
+)
 #: What a win64 binary may import: DLLs of every Windows 10 (lower case).
-WINDOWS_DLLS = frozenset({"kernel32.dll", "ntdll.dll", "msvcrt.dll", "userenv.dll", "ws2_32.dll", "advapi32.dll",
-                          "bcryptprimitives.dll", "api-ms-win-core-synch-l1-2-0.dll"})
+WINDOWS_DLLS = frozenset(
+    {
+        "kernel32.dll",
+        "ntdll.dll",
+        "msvcrt.dll",
+        "userenv.dll",
+        "ws2_32.dll",
+        "advapi32.dll",
+        "bcryptprimitives.dll",
+        "api-ms-win-core-synch-l1-2-0.dll",
+    }
+)
 GLIBC_MAX = (2, 17)
 FMU_MAX_BYTES = 1_000_000
 SSP_MAX_BYTES = 2_000_000
@@ -106,8 +155,12 @@ def test_fmu_carries_win64_and_linux64_and_is_small(model):
     path = fmu_path(model)
     with zipfile.ZipFile(path) as z:
         names = z.namelist()
-    assert names == ["modelDescription.xml", f"binaries/linux64/{model}.so", f"binaries/win64/{model}.dll",
-                     "documentation/index.html"]
+    assert names == [
+        "modelDescription.xml",
+        f"binaries/linux64/{model}.so",
+        f"binaries/win64/{model}.dll",
+        "documentation/index.html",
+    ]
     size = path.stat().st_size
     assert size <= FMU_MAX_BYTES, f"{path.name} is {size} bytes (at most {FMU_MAX_BYTES})"
 
@@ -159,13 +212,14 @@ def test_binary_exports_only_the_fmi2_functions(extracted, model, platform):
     foreign = sorted(n for n in names if not n.startswith("fmi2"))
     assert not foreign, f"{platform}/{path.name} exports non-FMI symbols: {foreign}"
     assert names == FMI2_FUNCTIONS, (
-        f"{platform}/{path.name}: missing {sorted(FMI2_FUNCTIONS - names)}, extra {sorted(names - FMI2_FUNCTIONS)}")
+        f"{platform}/{path.name}: missing {sorted(FMI2_FUNCTIONS - names)}, extra {sorted(names - FMI2_FUNCTIONS)}"
+    )
 
 
 def test_export_lists_of_the_linker_name_the_fmi2_functions():
     here = REPO / "fmus" / "exports"
-    version_script = set(re.findall(r"^\s*(fmi2\w+);", (here / "fmi2.map").read_text(), re.M))
-    deffile = set(re.findall(r"^\s+(fmi2\w+)\s*$", (here / "fmi2.def").read_text(), re.M))
+    version_script = set(re.findall(r"^\s*(fmi2\w+);", (here / "fmi2.map").read_text(), re.MULTILINE))
+    deffile = set(re.findall(r"^\s+(fmi2\w+)\s*$", (here / "fmi2.def").read_text(), re.MULTILINE))
     assert version_script == FMI2_FUNCTIONS
     assert deffile == FMI2_FUNCTIONS
 
@@ -218,7 +272,8 @@ def test_description_is_dated_and_zip_entries_are_fixed(model):
     date = time.strftime("%Y-%m-%dT%H:%M:%SZ", t)
     assert f'generationDateAndTime="{date}"' in xml, (
         f"{model}.fmu is not dated {date} (SOURCE_DATE_EPOCH or the commit time): dist/ is from another "
-        "commit, rerun ./build-fmu")
+        "commit, rerun ./build-fmu"
+    )
     assert xml.count("guid=") == 1
     dos_time = (t.tm_year, t.tm_mon, t.tm_mday, t.tm_hour, t.tm_min, t.tm_sec // 2 * 2)
     for info in infos:
@@ -252,8 +307,12 @@ def wine(tmp_path_factory):
     """The command and environment that run a Windows program under wine, in a new prefix."""
     exe = shutil.which("wine64") or ("/usr/lib/wine/wine64" if Path("/usr/lib/wine/wine64").exists() else None)
     exe = exe or tool("wine")
-    env = dict(os.environ, WINEPREFIX=str(tmp_path_factory.mktemp("wineprefix")), WINEDEBUG="-all",
-               WINEDLLOVERRIDES="mscoree,mshtml=")  # no Mono or Gecko installer
+    env = dict(
+        os.environ,
+        WINEPREFIX=str(tmp_path_factory.mktemp("wineprefix")),
+        WINEDEBUG="-all",
+        WINEDLLOVERRIDES="mscoree,mshtml=",
+    )  # no Mono or Gecko installer
     yield exe, env
     server = shutil.which("wineserver") or "/usr/lib/wine/wineserver64"
     if Path(server).exists():
@@ -283,8 +342,12 @@ def startup_runs(hosts, wine, extracted, tmp_path_factory):
     plant, controller = extracted["WebPlant"], extracted["TensionController"]
     run([linux, "cosim", plant, controller, STOP, STEP, out / "linux64.csv"])
     exe, env = wine
-    run([exe, windows, "cosim", winpath(plant), winpath(controller), STOP, STEP, winpath(out / "win64.csv")],
-        env=env, cwd=windows.parent, timeout=600)
+    run(
+        [exe, windows, "cosim", winpath(plant), winpath(controller), STOP, STEP, winpath(out / "win64.csv")],
+        env=env,
+        cwd=windows.parent,
+        timeout=600,
+    )
     return read_csv(out / "linux64.csv"), read_csv(out / "win64.csv"), (out / "linux64.csv", out / "win64.csv")
 
 
@@ -315,7 +378,9 @@ def test_build_is_reproducible_in_another_folder(tmp_path):
     """./build-fmu on a copy of this source tree, in another folder with a cold target dir,
     writes FMUs byte-identical to dist/ (no absolute path, date or zip metadata differs)."""
     if not (REQUIRED or os.environ.get("WEBTENSION_TEST_REPRODUCIBLE") == "1"):
-        pytest.skip("rebuilds everything (minutes): runs under scripts/run-tests or with WEBTENSION_TEST_REPRODUCIBLE=1")
+        pytest.skip(
+            "rebuilds everything (minutes): runs under scripts/run-tests or with WEBTENSION_TEST_REPRODUCIBLE=1"
+        )
     originals = {m: fmu_path(m).read_bytes() for m in MODELS}
     packager = REPO / "target" / "release" / "webtension"
     if not packager.exists():
@@ -333,8 +398,7 @@ def test_build_is_reproducible_in_another_folder(tmp_path):
     with zipfile.ZipFile(fmu_path(MODELS[0])) as z:
         date = re.search(r'generationDateAndTime="([^"]+)"', z.read("modelDescription.xml").decode()).group(1)
     epoch = calendar.timegm(time.strptime(date, "%Y-%m-%dT%H:%M:%SZ"))  # the date dist/ was built with
-    env = dict(os.environ, WEBTENSION_SKIP_SETUP="1", SOURCE_DATE_EPOCH=str(epoch),
-               WEBTENSION_PACKAGER=str(packager))
+    env = dict(os.environ, WEBTENSION_SKIP_SETUP="1", SOURCE_DATE_EPOCH=str(epoch), WEBTENSION_PACKAGER=str(packager))
     subprocess.run([copy / "build-fmu"], cwd=copy, env=env, check=True)
     for model in MODELS:
         rebuilt = (copy / "dist" / f"{model}.fmu").read_bytes()
