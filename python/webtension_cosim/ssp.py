@@ -42,6 +42,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -205,15 +206,34 @@ def write_ssp(dist, out=None) -> Path:
     infos = {comp: read_model_info(p) for comp, p in fmus.items()}
     connected_inputs = {tuple(dst.split(".", 1)) for _, dst in PLANT_CONTROLLER}
     tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+    stamp = _zip_date()
+
+    def put(name, data):
+        # fixed order, time and permissions: the same FMUs give a byte-identical SSP
+        info = zipfile.ZipInfo(name, date_time=stamp)
+        info.compress_type = zipfile.ZIP_DEFLATED
+        info.external_attr = 0o644 << 16
+        zf.writestr(info, data, compresslevel=9)
+
+    with zipfile.ZipFile(tmp, "w") as zf:
         for case in CASES:
-            zf.writestr(variant_file(case), system_xml(case, infos, connected_inputs))
+            put(variant_file(case), system_xml(case, infos, connected_inputs))
             for comp, values in case_parameters(case, infos).items():
-                zf.writestr(f"resources/{case}_{comp}.ssv", parameter_set_xml(case, values, infos[comp]))
+                put(f"resources/{case}_{comp}.ssv", parameter_set_xml(case, values, infos[comp]))
         for comp, fmu in COMPONENTS:
-            zf.write(fmus[comp], f"resources/{fmu}")
+            put(f"resources/{fmu}", fmus[comp].read_bytes())
     tmp.replace(out)
     return out
+
+
+def _zip_date():
+    """The zip entries' date: SOURCE_DATE_EPOCH (build-fmu sets it to the commit's time), else
+    1980-01-01, the earliest a zip can hold."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    if not epoch:
+        return (1980, 1, 1, 0, 0, 0)
+    t = time.gmtime(max(int(epoch), 315532800))
+    return (t.tm_year, t.tm_mon, t.tm_mday, t.tm_hour, t.tm_min, t.tm_sec)
 
 
 def fmpy_parameter_set(ssp, case):
