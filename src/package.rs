@@ -299,7 +299,9 @@ impl Bytes<'_> {
 /// What the packager reads from a PE file: its exported names and imported DLLs.
 #[derive(Debug, Default, PartialEq, Eq)]
 pub struct PeInfo {
+    /// Names in the export table.
     pub exports: Vec<String>,
+    /// DLLs in the import table.
     pub imports: Vec<String>,
 }
 
@@ -376,7 +378,9 @@ pub fn pe_info(data: &[u8]) -> Result<PeInfo, String> {
 /// weak) and the symbol versions it needs (e.g. `GLIBC_2.14`).
 #[derive(Debug, Default, PartialEq, Eq)]
 pub struct ElfInfo {
+    /// Defined global or weak dynamic symbols.
     pub exports: Vec<String>,
+    /// Symbol versions needed (e.g. `GLIBC_2.14`).
     pub version_needs: Vec<String>,
 }
 
