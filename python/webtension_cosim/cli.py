@@ -5,6 +5,8 @@
         --set controller.tension_ref="0.3 kgf,0.5 kgf" --workers 2 --out study.parquet
     webtension-cosim sweep mismatch.toml --scheduler tcp://10.0.0.5:8786 --out mismatch.parquet
     webtension-cosim study --out out/         the paper's start-up study (the main job)
+    webtension-cosim case5 drift|robustness --out out/case5
+                                              Case 5's drift run and robustness map (docs/case5.md)
     webtension-cosim ssp dist/                dist/WebTensionSystem.ssp
     webtension-cosim info dist/WebPlant.fmu   the variables a study can set, with units and bounds
     webtension-cosim units                    the units a value may carry
@@ -256,6 +258,12 @@ def cmd_ssp(args):
     return main(args.rest)
 
 
+def cmd_case5(args):
+    from .case5 import main
+
+    return main(args.rest)
+
+
 def cmd_info(args):
     from .fmuinfo import read_model_info
 
@@ -342,6 +350,7 @@ def parser():
     for name, fn, text in (
         ("study", cmd_study, "the paper's start-up study: table, summary.txt/json and PNGs (the main job)"),
         ("ssp", cmd_ssp, "write WebTensionSystem.ssp (both FMUs, connections, a parameter set per case)"),
+        ("case5", cmd_case5, "Case 5 (friction identified online): drift run, robustness map (docs/case5.md)"),
     ):
         p = sub.add_parser(name, help=text, add_help=False)
         p.add_argument("rest", nargs=argparse.REMAINDER, help=f"the options of {name} (see {name} --help)")
@@ -367,10 +376,10 @@ def _report_args(p):
 
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] in ("study", "ssp"):  # their own parsers take every option, --help too
-        from . import ssp, study
+    if argv and argv[0] in ("study", "ssp", "case5"):  # their own parsers take every option, --help too
+        from . import case5, ssp, study
 
-        return {"study": study, "ssp": ssp}[argv[0]].main(argv[1:])
+        return {"study": study, "ssp": ssp, "case5": case5}[argv[0]].main(argv[1:])
     args = parser().parse_args(argv)
     try:
         return args.func(args) or 0

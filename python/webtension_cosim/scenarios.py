@@ -51,6 +51,15 @@ CASES = {
     "Case4": {"feedback": 1, "inertia_compensation": True, "b_hat": Nominal("b_u"), "C_hat": Nominal("C_u")},
     # classical load-cell feedback; C_hat = C stands in for the static friction at the start
     "LC": {"feedback": 3, "C_hat": Nominal("C_u")},
+    # beyond the paper (docs/model.md §6, docs/case5.md): Case 4 with b and C identified online
+    # from b_hat = C_hat = 0; the plant starts as in Case 1, t(0) = t_ref + C_su/R_u0
+    "Case5": {
+        "feedback": 1,
+        "inertia_compensation": True,
+        "b_hat": 0.0,
+        "C_hat": 0.0,
+        "friction_adaptation": True,
+    },
 }
 
 CASE_TITLES = {
@@ -59,6 +68,7 @@ CASE_TITLES = {
     "Case3": "Case 3: bearing + Coulomb friction",
     "Case4": "Case 4: inertia + bearing + Coulomb",
     "LC": "load-cell feedback",
+    "Case5": "Case 5: friction identified online",
 }
 
 LOAD_CELL = 3  # value of the controller's `feedback` for load-cell feedback
