@@ -83,6 +83,7 @@ def study_rows(results, plant_info, set_points_kgf=T_REF_KGF) -> list[dict]:
         worst_b = float(np.max(np.abs(late["controller.b_est"] / b - 1.0)))
         worst_C = float(np.max(np.abs(late["controller.C_est"] / C - 1.0)))
         m5, m4 = max_dev(r5, t_ref, *WINDOW), max_dev(r4, t_ref, *WINDOW)
+        w5, w4 = window(r5, *WINDOW), window(r4, *WINDOW)
         rows.append(
             {
                 "t_ref_kgf": kgf,
@@ -99,6 +100,7 @@ def study_rows(results, plant_info, set_points_kgf=T_REF_KGF) -> list[dict]:
                 "max_dev_5_10_case5_N": m5,
                 "max_dev_5_10_case4_N": m4,
                 "ratio_5_10": m5 / m4,
+                "max_difference_to_case4_5_10_N": float(np.max(np.abs(w5["plant.tension"] - w4["plant.tension"]))),
                 "rms_dev_case5_N": rms_dev(r5, t_ref, 0.0, r5["time"][-1]),
                 "rms_dev_case4_N": rms_dev(r4, t_ref, 0.0, r4["time"][-1]),
                 "estimates_ok": worst_b <= ESTIMATE_TOLERANCE and worst_C <= ESTIMATE_TOLERANCE,
@@ -116,19 +118,21 @@ def format_study(rows) -> str:
         f"at most {MAX_RATIO:g}x Case 4)",
         "",
         f"{'t_ref':>7}  {'b_est(7 s)':>11} {'err':>7}  {'C_est(7 s)':>11} {'err':>7}  {'in use':>6}  "
-        f"{'max|dev| 5-10 s: Case 5':>24} {'Case 4':>8} {'ratio':>6}  ok",
+        f"{'max|dev| 5-10 s: Case 5':>24} {'Case 4':>8} {'ratio':>6}  {'max|t5-t4|':>10}  ok",
     ]
     for r in rows:
         ok = "yes" if r["estimates_ok"] and r["deviation_ok"] else "NO"
         lines.append(
             f"{r['t_ref_kgf']:>3.1f} kgf  {r['b_est_7s']:>11.5g} {100 * r['b_error_7s']:>+6.2f}%  "
             f"{r['C_est_7s']:>11.5g} {100 * r['C_error_7s']:>+6.2f}%  {r['estimates_in_use_s']:>5.3f}s  "
-            f"{r['max_dev_5_10_case5_N']:>20.4f} N {r['max_dev_5_10_case4_N']:>6.4f} N {r['ratio_5_10']:>6.3f}  {ok}"
+            f"{r['max_dev_5_10_case5_N']:>20.4f} N {r['max_dev_5_10_case4_N']:>6.4f} N {r['ratio_5_10']:>6.3f}  "
+            f"{r['max_difference_to_case4_5_10_N']:>8.4f} N  {ok}"
         )
     lines += [
         "",
         "err: estimate / plant - 1; in use: when the observer starts using the estimates (before: b_hat = "
-        "C_hat = 0); ok: both estimates within 10 % from 7 s to the end, and the ratio <= 1.2.",
+        "C_hat = 0); max|t5-t4|: largest difference of the two tensions over 5-10 s; ok: both estimates "
+        "within 10 % from 7 s to the end, and the ratio <= 1.2.",
     ]
     return "\n".join(lines)
 

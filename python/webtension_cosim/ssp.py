@@ -6,7 +6,7 @@
 Layout of the archive::
 
     SystemStructure.ssd          the default variant: Case 4 (named WebTensionSystem_Case4)
-    Case1.ssd Case2.ssd Case3.ssd LC.ssd
+    Case1.ssd Case2.ssd Case3.ssd LC.ssd Case5.ssd
                                  the other variants, one per case, each named
                                  WebTensionSystem_<case> (SSP 1.0 allows further .ssd files in
                                  the root as variants; tools that load every variant, such as
