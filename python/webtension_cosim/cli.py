@@ -8,6 +8,11 @@
     webtension-cosim ssp dist/                dist/WebTensionSystem.ssp
     webtension-cosim info dist/WebPlant.fmu   the variables a study can set, with units and bounds
     webtension-cosim units                    the units a value may carry
+    webtension-cosim check-plant MODEL.fmu [--map MAP.toml]   a roll model against the plant contract
+
+A plant other than WebPlant (``--plant MODEL.fmu``, with ``--map MAP.toml`` if its names or
+units differ) is checked against the plant contract (docs/plant-contract.md) before every run
+and study, which it refuses, listing every problem, when the plant does not meet it.
 
 Every subcommand has --help.  Values are SI unless they carry a unit (docs/studies.md).
 """
@@ -26,8 +31,19 @@ def _fmu_args(p):
     g.add_argument(
         "--dist", help="folder with WebPlant.fmu and TensionController.fmu (default: $WEBTENSION_DIST or dist/)"
     )
-    g.add_argument("--plant", help="the plant FMU (default <dist>/WebPlant.fmu)")
+    g.add_argument("--plant", help="the plant FMU (default <dist>/WebPlant.fmu); checked against the plant contract")
     g.add_argument("--controller", help="the controller FMU (default <dist>/TensionController.fmu)")
+    _plant_args(g)
+
+
+def _plant_args(g):
+    g.add_argument("--map", metavar="MAP.toml", help="the plant's mapping file: its names and units as the contract's")
+    g.add_argument(
+        "--assume-no-feedthrough",
+        action="store_true",
+        default=None,
+        help="take the plant's outputs as depending on none of its inputs, whatever its ModelStructure says",
+    )
 
 
 def _time_args(p, stop_default=None, step_default=None):
@@ -41,10 +57,14 @@ def _seconds(text):
     return si_value(parse(text), unit("s"))
 
 
-def _fmus(args):
-    from .sweep import default_fmus
+def _checked(args, study):
+    """(coupling, plant, controller) of a run or study: the plant checked (PlantError), the summary on stderr."""
+    from .sweep import checked_fmus
 
-    return default_fmus(args.plant, args.controller, args.dist)
+    def log(message):
+        print(message, file=sys.stderr)
+
+    return checked_fmus(study, args.plant, args.controller, args.map, args.assume_no_feedthrough, log, args.dist)
 
 
 # ------------------------------------------------------------------------------ run
@@ -55,7 +75,6 @@ def cmd_run(args):
     from .sweep import settings_of
     from .worker import Runner
 
-    plant, controller = _fmus(args)
     kw = {}
     if args.stop:
         kw["stop_time"] = _seconds(args.stop)
@@ -65,7 +84,8 @@ def cmd_run(args):
     if study.axes:
         bad = ", ".join(a.name for a in study.axes)
         raise SystemExit(f"run: one value per --set ({bad} has several; use 'webtension-cosim sweep')")
-    runner = Runner(str(plant), str(controller))
+    coupling, plant, controller = _checked(args, study)
+    runner = Runner(str(plant), str(controller), coupling=coupling)
     if args.record:
         record = tuple(r.strip() for r in args.record.split(","))
     else:
@@ -74,7 +94,7 @@ def cmd_run(args):
         record = tuple(n for n in RECORD if n.split(".", 1)[1] in infos[n.split(".", 1)[0]].variables)
     study = study.with_(record=record if args.out else ())
     try:
-        [r] = plan(study, runner.plant_info, runner.controller_info)
+        [r] = plan(study, runner.plant_info, runner.controller_info, coupling)
         row, trajectory = runner.run(
             {"index": 0, "run_id": r.run_id, "values": r.values, "axes": {}}, settings_of(study)
         )
@@ -157,15 +177,15 @@ def _study_from_args(args):
 def cmd_sweep(args):
     from .results import ResumeError
     from .spec import StudyError, plan
-    from .sweep import ClusterLost, default_fmus, sweep
+    from .sweep import ClusterLost, sweep
 
     try:
         study = _study_from_args(args)
-        plant, controller = default_fmus(args.plant or study.plant, args.controller or study.controller, args.dist)
+        coupling, plant, controller = _checked(args, study)
         if args.dry_run:
             from .fmuinfo import read_model_info
 
-            runs = plan(study, read_model_info(plant), read_model_info(controller))
+            runs = plan(study, coupling.view(read_model_info(plant)), read_model_info(controller), coupling)
             for r in runs:
                 print(r.run_id, " ".join(f"{k}={v!r}" for k, v in r.axes.items()))
             print(f"{len(runs)} runs", file=sys.stderr)
@@ -177,10 +197,13 @@ def cmd_sweep(args):
             scheduler=args.scheduler,
             plant=plant,
             controller=controller,
+            plant_map=args.map,
+            assume_no_feedthrough=args.assume_no_feedthrough,
             progress=False if args.quiet else None,
             batch_size=args.batch_size,
             retry_failed=args.retry_failed,
             flush_rows=args.flush_rows,
+            log=lambda m: None,  # (the plant check's summary is printed above)
         )
     except StudyError as e:
         print("webtension-cosim sweep: the study was refused before any run:", file=sys.stderr)
@@ -196,10 +219,10 @@ def cmd_sweep(args):
     except KeyboardInterrupt:
         return 130
     print(f"wrote {args.out}: {table.num_rows} rows")
-    return _report(table, args, study, plant, controller)
+    return _report(table, args, study, plant, controller, coupling)
 
 
-def _report(table, args, study=None, plant=None, controller=None):
+def _report(table, args, study=None, plant=None, controller=None, coupling=None):
     from . import report
 
     print(report.summary_text(table, args.metric, args.top))
@@ -218,9 +241,10 @@ def _report(table, args, study=None, plant=None, controller=None):
 
         ok, _ = report.ranked(table, args.metric)
         if ok:
-            runs = {r.run_id: r for r in plan(study, read_model_info(plant), read_model_info(controller))}
+            pinfo = coupling.view(read_model_info(plant)) if coupling else read_model_info(plant)
+            runs = {r.run_id: r for r in plan(study, pinfo, read_model_info(controller), coupling)}
             picked = [runs[ok[0]["run_id"]]] + ([runs[ok[-1]["run_id"]]] if len(ok) > 1 else [])
-            traj = run_locally(study, picked, plant, controller)
+            traj = run_locally(study, picked, plant, controller, coupling=coupling)
             labels = {picked[0].run_id: "best"} | ({picked[-1].run_id: "worst"} if len(picked) > 1 else {})
             t_ref = {
                 r.run_id: r.values.get("controller.tension_ref", read_model_info(controller).start("tension_ref"))
@@ -269,6 +293,26 @@ def cmd_info(args):
             hi = "" if v.max is None else f"{v.max!r}"
             print(f"{v.name:22} {v.causality:10} {v.type:8} {v.unit or '':10} {start:>14} {lo:>8} {hi:>8}")
     return 0
+
+
+def cmd_check_plant(args):
+    from .contract import check_plant
+
+    report = check_plant(args.fmu, args.map, bool(args.assume_no_feedthrough))
+    if report.ok and not args.no_trial:
+        from .trial import run_trial
+
+        controller = args.controller
+        if controller is None:
+            import os
+
+            dist = Path(args.dist or os.environ.get("WEBTENSION_DIST", "dist"))
+            controller = dist / "TensionController.fmu" if (dist / "TensionController.fmu").is_file() else None
+        run_trial(report, args.fmu, controller)
+        if report.problems:
+            report.coupling = None
+    print(report.text())
+    return 0 if report.ok else 1
 
 
 def cmd_units(args):
@@ -351,6 +395,21 @@ def parser():
     p.add_argument("fmu")
     p.add_argument("--all", action="store_true", help="outputs and locals too, not only what a study can set")
     p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser(
+        "check-plant",
+        help="check a roll model (an FMU) against the plant contract: names, units, causality, timing, signs",
+        description="Check a plant FMU against the plant contract (docs/plant-contract.md): per contract variable "
+        "found / mapped / missing, causality, variability, unit and its conversion to ours, the declared output "
+        "dependencies; then a short trial of the model alone (initial state, sign conventions). Exits with 1 and "
+        "every problem listed when the model does not meet the contract.",
+    )
+    p.add_argument("fmu", help="the plant FMU")
+    _plant_args(p)
+    p.add_argument("--no-trial", action="store_true", help="read the model description only; do not run the model")
+    p.add_argument("--controller", help="the controller FMU for the trial's start values (default <dist>/...)")
+    p.add_argument("--dist", help="folder with TensionController.fmu (default: $WEBTENSION_DIST or dist/)")
+    p.set_defaults(func=cmd_check_plant)
 
     p = sub.add_parser("units", help="the units a value may carry (units.toml)")
     p.set_defaults(func=cmd_units)

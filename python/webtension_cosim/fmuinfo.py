@@ -40,6 +40,14 @@ class ModelInfo:
     variables: dict  # name -> Variable
     units: dict = field(default_factory=dict)  # unit name -> units.Unit, from <UnitDefinitions>
     can_get_set_state: bool = False
+    fmi_version: str = "2.0"
+    generation_tool: str | None = None
+    needs_execution_tool: bool = False
+    can_vary_step: bool = True  # canHandleVariableCommunicationStepSize
+    #: ModelStructure <Outputs>: output name -> names of the variables it depends on directly,
+    #: or None when the <Unknown> has no ``dependencies`` attribute (FMI 2.0: depends on every
+    #: input).  An output missing from <Outputs> is missing here too.
+    output_dependencies: dict = field(default_factory=dict)
 
     def start(self, name: str):
         try:
@@ -129,6 +137,14 @@ def parse_model_description(xml: bytes) -> ModelInfo:
             max=_typed(kind, attrs.get("max")) if kind in ("Real", "Integer", "Enumeration") else None,
             display_unit=attrs.get("displayUnit"),
         )
+    order = [sv.get("name") for sv in root.find("ModelVariables").findall("ScalarVariable")]
+    deps = {}
+    outputs = root.find("ModelStructure/Outputs")
+    for u in outputs.findall("Unknown") if outputs is not None else ():
+        text = u.get("dependencies")
+        names = None if text is None else tuple(order[int(i) - 1] for i in text.split())
+        deps[order[int(u.get("index")) - 1]] = names
+    flag = {"true": True, "1": True}
     return ModelInfo(
         model_name=root.get("modelName"),
         model_identifier=cs.get("modelIdentifier"),
@@ -136,6 +152,11 @@ def parse_model_description(xml: bytes) -> ModelInfo:
         variables=variables,
         units=_unit_definitions(root),
         can_get_set_state=cs.get("canGetAndSetFMUstate") in ("true", "1"),
+        fmi_version=root.get("fmiVersion"),
+        generation_tool=root.get("generationTool"),
+        needs_execution_tool=flag.get(cs.get("needsExecutionTool"), False),
+        can_vary_step=flag.get(cs.get("canHandleVariableCommunicationStepSize"), False),
+        output_dependencies=deps,
     )
 
 

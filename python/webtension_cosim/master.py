@@ -27,6 +27,17 @@ masters with the harness on equal terms.
 
 Results are NumPy structured arrays with a ``time`` column and one column per
 recorded variable, named ``"<instance>.<variable>"``.
+
+Aliases (``aliases={"plant": {"tension": ("web_force", 1000.0, 0.0)}}``) give an FMU's
+variable another name and a linear conversion: wherever the alias is used (connections,
+recorded names, start values, ``get``) its value is ``factor * value + offset`` of the FMU's
+variable (FMI 2.0's <BaseUnit> rule, to SI), and a value set through it reaches the FMU as
+``(value - offset) / factor``.  A connection from an output to an input thus carries the
+source's value through the source's conversion, then the destination's inverse one, each
+stage skipped when it is the identity (docs/plant-contract.md, "Conversion").  This is how
+a third-party plant with other names and units takes WebPlant's place (contract.py).
+``no_feedthrough=("plant",)`` takes an FMU's outputs as depending on none of its inputs,
+whatever its ModelStructure says (--assume-no-feedthrough).
 """
 
 from __future__ import annotations
@@ -78,6 +89,8 @@ class Component:
     unzipdir: str = None
     variables: dict = field(default_factory=dict)
     feedthrough: dict = field(default_factory=dict)  # output name -> set of input names
+    aliases: dict = field(default_factory=dict)  # alias -> (variable, factor, offset)
+    no_feedthrough: bool = False
 
     def __post_init__(self):
         md = read_model_description(self.filename, validate=False)
@@ -93,7 +106,21 @@ class Component:
                 deps = set(inputs)
             else:
                 deps = {d.name for d in unknown.dependencies if d.name in inputs}
-            self.feedthrough[unknown.variable.name] = deps
+            self.feedthrough[unknown.variable.name] = set() if self.no_feedthrough else deps
+        for alias, (var, factor, _) in self.aliases.items():
+            self.variable(var)
+            if factor == 0.0:
+                raise MasterError(f"{self.name}.{alias}: a conversion factor of 0")
+
+    def resolve(self, name: str) -> tuple[str, tuple | None]:
+        """The FMU's variable behind ``name`` (an alias or its own name) and the conversion
+        (factor, offset) from its value to the alias's, None for none."""
+        a = self.aliases.get(name)
+        if a is None:
+            self.variable(name)
+            return name, None
+        var, factor, offset = a
+        return var, (None if factor == 1.0 and offset == 0.0 else (float(factor), float(offset)))
 
     def variable(self, name: str):
         try:
@@ -163,12 +190,16 @@ class Component:
             raise MasterError(f"{what} of {self.name} failed" + (f": {why}" if why else f" ({e})")) from None
 
     def set_values(self, values: Mapping):
-        """Set start values (parameters, inputs) by name, each with its declared type."""
+        """Set start values (parameters, inputs) by name or alias, each with its declared type."""
         for name, value in values.items():
-            v = self.variable(name)
+            raw, conv = self.resolve(name)
+            v = self.variable(raw)
             vr = [v.valueReference]
+            if conv is not None and v.type != "Real":
+                raise MasterError(f"{self.name}.{name}: a conversion applies to Real variables only")
             if v.type == "Real":
-                self.slave.setReal(vr, [float(value)])
+                x = float(value)
+                self.slave.setReal(vr, [x if conv is None else (x - conv[1]) / conv[0]])
             elif v.type in ("Integer", "Enumeration"):
                 if isinstance(value, bool):
                     raise TypeError(f"{self.name}.{name} is Integer, got a bool")
@@ -183,10 +214,12 @@ class Component:
                 raise MasterError(f"{self.name}.{name}: unsupported type {v.type}")
 
     def get_value(self, name: str):
-        v = self.variable(name)
+        raw, conv = self.resolve(name)
+        v = self.variable(raw)
         vr = [v.valueReference]
         if v.type == "Real":
-            return self.slave.getReal(vr)[0]
+            x = self.slave.getReal(vr)[0]
+            return x if conv is None else x * conv[0] + conv[1]
         if v.type in ("Integer", "Enumeration"):
             return self.slave.getInteger(vr)[0]
         if v.type == "Boolean":
@@ -205,6 +238,16 @@ class Component:
         if self.unzipdir:
             shutil.rmtree(self.unzipdir, ignore_errors=True)
             self.unzipdir = None
+
+
+def _convert(x: float, source, destination) -> float:
+    """A value through a connection: to the source's alias (factor * x + offset), then into the
+    destination's variable ((x - offset) / factor); None is the identity."""
+    if source is not None:
+        x = x * source[0] + source[1]
+    if destination is not None:
+        x = (x - destination[1]) / destination[0]
+    return x
 
 
 class _Plan:
@@ -241,31 +284,51 @@ class System:
         connections: Sequence[tuple[str, str]],
         scheme: str = "gauss-seidel",
         zero_start: bool = False,
+        aliases: Mapping[str, Mapping] | None = None,
+        no_feedthrough: Sequence[str] = (),
     ):
         """``zero_start`` (Jacobi only): the connections carry 0.0 into the first step instead of
-        the initial outputs, as fmpy.ssp.simulate_ssp does."""
+        the initial outputs, as fmpy.ssp.simulate_ssp does.  ``aliases``: {instance: {alias:
+        (variable, factor, offset)}}; ``no_feedthrough``: instances whose outputs are taken as
+        free of their inputs (see the module's docstring)."""
         if scheme not in ("gauss-seidel", "jacobi"):
             raise ValueError(f"unknown coupling scheme {scheme!r}")
         if zero_start and scheme != "jacobi":
             raise ValueError("zero_start applies to the jacobi scheme only")
         self.scheme = scheme
         self.zero_start = zero_start
-        self.components = {name: Component(name, str(path)) for name, path in fmus.items()}
-        self.connections = []
+        aliases = aliases or {}
+        for name in list(aliases) + list(no_feedthrough):
+            if name not in fmus:
+                raise MasterError(f"aliases or no_feedthrough for unknown FMU instance {name!r}")
+        self.components = {
+            name: Component(name, str(path), aliases=dict(aliases.get(name, {})), no_feedthrough=name in no_feedthrough)
+            for name, path in fmus.items()
+        }
+        self.connections = []  # (source instance, its variable, destination instance, its variable)
+        self.conversions = []  # per connection: (source conversion, destination conversion), None = identity
         sinks = set()
         for src, dst in connections:
             si, sv = _split(src)
             di, dv = _split(dst)
+            ends = []
             for inst, var, causality in ((si, sv, "output"), (di, dv, "input")):
                 if inst not in self.components:
                     raise MasterError(f"connection {src} -> {dst}: no FMU instance {inst!r}")
-                v = self.components[inst].variable(var)
+                raw, conv = self.components[inst].resolve(var)
+                v = self.components[inst].variable(raw)
                 if v.causality != causality:
-                    raise MasterError(f"connection {src} -> {dst}: {inst}.{var} is {v.causality}, not {causality}")
-            if dst in sinks:
+                    raise MasterError(f"connection {src} -> {dst}: {inst}.{raw} is {v.causality}, not {causality}")
+                if conv is not None and v.type != "Real":
+                    raise MasterError(f"connection {src} -> {dst}: a conversion applies to Real variables only")
+                ends.append((raw, conv))
+            (sv, cs), (dv, cd) = ends
+            if (di, dv) in sinks:
                 raise MasterError(f"input {dst} is connected twice")
-            sinks.add(dst)
+            sinks.add((di, dv))
             self.connections.append((si, sv, di, dv))
+            self.conversions.append((cs, cd))
+        self._converts = any(cs or cd for cs, cd in self.conversions)
         self.order = self._evaluation_order()
         self.time = None
         self._k = 0
@@ -367,21 +430,28 @@ class System:
             if sv not in outs[si]:
                 outs[si].append(sv)
             ins[di].append(dv)
+        recs = []
         for r in record:
             inst, var = _split(r)
             if inst not in self.components:
                 raise MasterError(f"cannot record {r}: no FMU instance {inst!r}")
-            if var not in outs[inst]:
-                outs[inst].append(var)
+            raw, conv = self.components[inst].resolve(var)
+            if raw not in outs[inst]:
+                outs[inst].append(raw)
+            recs.append((inst, raw, conv))
         plans = {n: _Plan(self.components[n], outs[n], ins[n]) for n in self.components}
-        # routes: for each destination plan, the pairs (src plan, src index, dst index)
+        # routes: for each source FMU, the triples (dst plan, src index, dst index); those of
+        # connections with a conversion separately, with (source conversion, destination conversion)
         self._routes = {n: [] for n in self.components}
-        for si, sv, di, dv in self.connections:
-            self._routes[si].append((plans[di], plans[si].out_names.index(sv), ins[di].index(dv)))
-        self._record_cols = []
-        for r in record:
-            inst, var = _split(r)
-            self._record_cols.append((plans[inst], plans[inst].out_names.index(var)))
+        self._conv_routes = {n: [] for n in self.components}
+        for (si, sv, di, dv), (cs, cd) in zip(self.connections, self.conversions):
+            route = (plans[di], plans[si].out_names.index(sv), ins[di].index(dv))
+            if cs is None and cd is None:
+                self._routes[si].append(route)
+            else:
+                self._conv_routes[si].append((*route, cs, cd))
+        self._record_cols = [(plans[inst], plans[inst].out_names.index(raw)) for inst, raw, _ in recs]
+        self._record_convs = [conv for _, _, conv in recs]
         self._plans = plans
         self._record_key = tuple(record)
 
@@ -402,8 +472,15 @@ class System:
                 self._check(p.get_real(p.c, p.out_vr, p.n_out, p.out_buf), "fmi2GetReal", p.comp, t)
             for dst, i, j in self._routes[name]:
                 dst.in_buf[j] = p.out_buf[i]
-            for dst in {id(d): d for d, _, _ in self._routes[name]}.values():
+            for dst, i, j, cs, cd in self._conv_routes[name]:
+                dst.in_buf[j] = _convert(p.out_buf[i], cs, cd)
+            for dst in self._targets(name):
                 self._check(dst.set_real(dst.c, dst.in_vr, dst.n_in, dst.in_buf), "fmi2SetReal", dst.comp, t)
+
+    def _targets(self, name: str) -> list:
+        """The plans whose inputs the outputs of ``name`` set, each once."""
+        routes = self._routes[name] + self._conv_routes[name]
+        return list({id(r[0]): r[0] for r in routes}.values())
 
     # ------------------------------------------------------------------ run
     def run(self, stop_time: float, step_size: float, record: Sequence[str] = (), profile: bool = False) -> np.ndarray:
@@ -440,12 +517,16 @@ class System:
         if self._h != step_size:
             self._t0, self._k, self._h = self.time, 0, step_size
         record = list(record)
-        if self.scheme == "gauss-seidel" and not profile:
+        if self.scheme == "gauss-seidel" and not profile and not self._converts_any(record):
             return self._run_direct(n, step_size, record)
         if self._record_key != tuple(record):
             self._build_plans(record)
         self._loop_times = None
         return self._loop(n, record, profile, step_size)
+
+    def _converts_any(self, record) -> bool:
+        """Whether a connection or a recorded name carries a conversion (then the generic loop runs)."""
+        return self._converts or any(self.components[_split(r)[0]].resolve(_split(r)[1])[1] for r in record)
 
     def _loop(self, n: int, record: list, profile: bool, step_size: float | None = None) -> np.ndarray:
         """The generic loop over n steps: on the grid ``t0 + k step_size`` or, when
@@ -453,7 +534,8 @@ class System:
         times, steps = getattr(self, "_loop_times", None), getattr(self, "_loop_steps", None)
         order = [self._plans[name] for name in self.order]
         routes = [self._routes[name] for name in self.order]
-        set_targets = [list({id(d): d for d, _, _ in self._routes[name]}.values()) for name in self.order]
+        conv_routes = [self._conv_routes[name] for name in self.order]
+        set_targets = [self._targets(name) for name in self.order]
         cols = self._record_cols
         data = np.empty((n + 1, 1 + len(cols)))
         check = self._check
@@ -473,11 +555,14 @@ class System:
                     for p in order:
                         if p.n_out:
                             check(p.get_real(p.c, p.out_vr, p.n_out, p.out_buf), "fmi2GetReal", p.comp, t)
-                for p, r in zip(order, routes):
+                for p, r, cr in zip(order, routes, conv_routes):
+                    zero = self.zero_start and k0 + k == 0
                     for dst, i, j in r:
-                        dst.in_buf[j] = 0.0 if (self.zero_start and k0 + k == 0) else p.out_buf[i]
+                        dst.in_buf[j] = 0.0 if zero else p.out_buf[i]
+                    for dst, i, j, cs, cd in cr:
+                        dst.in_buf[j] = 0.0 if zero else _convert(p.out_buf[i], cs, cd)
             else:
-                for p, r, targets in zip(order, routes, set_targets):
+                for p, r, cr, targets in zip(order, routes, conv_routes, set_targets):
                     if p.n_out:
                         if profile:
                             c0 = clock()
@@ -489,6 +574,8 @@ class System:
                             check(st, "fmi2GetReal", p.comp, t)
                     for dst, i, j in r:
                         dst.in_buf[j] = p.out_buf[i]
+                    for dst, i, j, cs, cd in cr:
+                        dst.in_buf[j] = _convert(p.out_buf[i], cs, cd)
                     for dst in targets:
                         if profile:
                             c0 = clock()
@@ -527,6 +614,9 @@ class System:
         else:
             self.time = float(times[-1])
         self.fmu_seconds += fmu_time
+        for c, conv in enumerate(self._record_convs, start=1):
+            if conv is not None:
+                data[:, c] = data[:, c] * conv[0] + conv[1]
         dtype = [("time", np.float64)] + [(name, np.float64) for name in record]
         out = np.empty(n + 1, dtype=dtype)
         for c, (name, _) in enumerate(dtype):
@@ -582,6 +672,7 @@ class System:
             inst, var = _split(r)
             if inst not in self.components:
                 raise MasterError(f"cannot record {r}: no FMU instance {inst!r}")
+            var = self.components[inst].resolve(var)[0]  # (no conversion: see run())
             outs = plan[inst]["outs"]
             if var not in outs:
                 outs.append(var)
@@ -697,6 +788,8 @@ class System:
     # ------------------------------------------------------------------ misc
     def get(self, name: str):
         inst, var = _split(name)
+        if inst not in self.components:
+            raise MasterError(f"no FMU instance {inst!r}")
         return self.components[inst].get_value(var)
 
     def terminate(self):

@@ -75,6 +75,8 @@ class Study:
     name: str = "study"
     plant: str | None = None  # FMU paths (None: the default dist/ folder)
     controller: str | None = None
+    plant_map: str | None = None  # the plant's mapping file (docs/plant-contract.md), if it needs one
+    assume_no_feedthrough: bool = False  # take the plant's outputs as free of its inputs
 
     @classmethod
     def grid(cls, case="Case4", axes: dict | None = None, **kw) -> Study:
@@ -161,6 +163,11 @@ def study_from_dict(data: dict, base_dir=Path("."), name="study") -> Study:
         if key not in ("method", "samples", "seed"):
             problems.append(f"[sampling]: unknown key {key!r}")
     fmus = data.get("fmus", {})
+    for key in fmus:
+        if key not in ("plant", "controller", "plant_map", "assume_no_feedthrough"):
+            problems.append(f"[fmus]: unknown key {key!r} (known: plant, controller, plant_map, assume_no_feedthrough)")
+    if not isinstance(fmus.get("assume_no_feedthrough", False), bool):
+        problems.append("[fmus] assume_no_feedthrough: give true or false")
     metrics = data.get("metrics", {})
     try:
         band = si_value(parse(metrics.get("settle_band", 0.3)), dims_unit("N"))
@@ -194,6 +201,8 @@ def study_from_dict(data: dict, base_dir=Path("."), name="study") -> Study:
         name=str(s.get("name", name)),
         plant=rel(fmus.get("plant")),
         controller=rel(fmus.get("controller")),
+        plant_map=rel(fmus.get("plant_map")),
+        assume_no_feedthrough=fmus.get("assume_no_feedthrough", False),
         **kw,
     )
 
@@ -309,6 +318,9 @@ class _Resolver:
 
             close = difflib.get_close_matches(var, list(info.variables), n=1, cutoff=0.6)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
+            renamed = getattr(info, "renamed", {})
+            if var in renamed:
+                hint = f" (the mapping file makes it the contract's {renamed[var]!r}: use {inst}.{renamed[var]})"
             self.problems.append(f"{where}: {info.model_name} has no variable {var!r}{hint}")
             return None
         v = info.variables[var]
@@ -400,8 +412,12 @@ def _ssv_values(path, instance, info) -> dict:
     return out
 
 
-def plan(study: Study, plant_info, controller_info) -> list[Run]:
-    """Every run of ``study``, in study order, each with its id; StudyError lists every problem."""
+def plan(study: Study, plant_info, controller_info, coupling=None) -> list[Run]:
+    """Every run of ``study``, in study order, each with its id; StudyError lists every problem.
+
+    ``plant_info`` is the plant as the study sees it (through its mapping: contract.Coupling.view)
+    and ``coupling`` that Coupling (None: the plant as it is), which the run ids include.
+    """
     infos = {"plant": plant_info, "controller": controller_info}
     r = _Resolver(study, infos)
     if r.problems:
@@ -504,12 +520,13 @@ def plan(study: Study, plant_info, controller_info) -> list[Run]:
     grid = [dict(zip([a.name for a in grid_axes], combo)) for combo in itertools.product(*grid_values)]
     points = point_values or [{}]
     guids = {"plant": plant_info.guid, "controller": controller_info.guid}
+    couplings = {"plant": coupling.canonical()} if coupling is not None else {}
     runs, ids = [], set()
     for p, g, s in itertools.product(points, grid, samples):
         axes = {**p, **g, **s}
         values = {k: v for k, v in fixed_si.items() if k not in axes}
         values.update(axes)
-        rid = run_id(study.case, values, study.stop_time, study.step_size, guids)
+        rid = run_id(study.case, values, study.stop_time, study.step_size, guids, couplings)
         if rid in ids:
             continue
         ids.add(rid)
@@ -547,8 +564,15 @@ def _canonical_value(v):
     return real_hex(v)
 
 
-def run_document(case: str, values: dict, stop_time: float, step_size: float, guids: dict) -> str:
-    """The canonical UTF-8 document a run id is the hash of (docs/studies.md, "Run ids")."""
+def run_document(
+    case: str, values: dict, stop_time: float, step_size: float, guids: dict, couplings: dict | None = None
+) -> str:
+    """The canonical UTF-8 document a run id is the hash of (docs/studies.md, "Run ids").
+
+    ``couplings``: {instance: {contract name: {"factor": hex, "name": ..., "offset": hex}}}, the
+    renamings and conversions of a plant coupled through a mapping (contract.Coupling.canonical);
+    an instance without any is left out, and so is the key when none has any.
+    """
     doc = {
         "case": case,
         "fmus": dict(guids),
@@ -557,12 +581,18 @@ def run_document(case: str, values: dict, stop_time: float, step_size: float, gu
         "stop_time": real_hex(stop_time),
         "values": {k: _canonical_value(v) for k, v in values.items()},
     }
+    couplings = {k: v for k, v in (couplings or {}).items() if v}
+    if couplings:
+        doc["coupling"] = couplings
     return json.dumps(doc, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
 
 
-def run_id(case: str, values: dict, stop_time: float, step_size: float, guids: dict) -> str:
+def run_id(
+    case: str, values: dict, stop_time: float, step_size: float, guids: dict, couplings: dict | None = None
+) -> str:
     """The first 16 hex digits of the SHA-256 of the run's canonical document."""
-    return hashlib.sha256(run_document(case, values, stop_time, step_size, guids).encode("utf-8")).hexdigest()[:16]
+    doc = run_document(case, values, stop_time, step_size, guids, couplings)
+    return hashlib.sha256(doc.encode("utf-8")).hexdigest()[:16]
 
 
 def describe(study: Study) -> dict:

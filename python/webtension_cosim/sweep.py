@@ -20,6 +20,7 @@ import os
 import sys
 from pathlib import Path
 
+from .contract import couple
 from .fmuinfo import read_model_info
 from .results import ResultStore
 from .spec import Study, StudyError, axis_names, describe, plan
@@ -41,6 +42,19 @@ def default_fmus(plant=None, controller=None, dist=None):
             f"{', '.join(missing)} not found; build the FMUs with ./build-fmu, or pass --plant/--controller or --dist"
         )
     return plant, controller
+
+
+def checked_fmus(
+    study: Study, plant=None, controller=None, plant_map=None, assume_no_feedthrough=None, log=None, dist=None
+):
+    """(Coupling, plant path, controller path) of a study: the FMUs given, else the study's, else
+    dist/; the plant checked against the plant contract (PlantError), the check's summary logged."""
+    plant, controller = default_fmus(plant or study.plant, controller or study.controller, dist)
+    assume = study.assume_no_feedthrough if assume_no_feedthrough is None else assume_no_feedthrough
+    coupling, report = couple(plant, plant_map or study.plant_map, assume)
+    if log is not None and report.summary():
+        log(report.summary())
+    return coupling, plant, controller
 
 
 def settings_of(study: Study) -> dict:
@@ -108,6 +122,8 @@ def sweep(
     scheduler: str | None = None,
     plant=None,
     controller=None,
+    plant_map=None,
+    assume_no_feedthrough: bool | None = None,
     progress: bool | None = None,
     batch_size: int | None = None,
     retry_failed: bool = False,
@@ -121,12 +137,15 @@ def sweep(
     ``workers``: processes of a local cluster (default: one per core); ``scheduler``: the
     address of an existing Dask scheduler instead.  ``progress``: None shows a bar on a
     terminal only.  Rows are written every ``flush_rows`` rows or ``flush_seconds``.
-    Raises StudyError (naming the axis and the value) before any run for a bad study.
+    ``plant_map``/``assume_no_feedthrough`` (default: the study's) couple a third-party plant.
+    Raises StudyError (naming the axis and the value) before any run for a bad study, and
+    contract.PlantError (naming the variable) for a plant that does not meet the contract:
+    then nothing is written.
     """
     log = log or (lambda msg: print(msg, file=sys.stderr))
-    plant, controller = default_fmus(plant or study.plant, controller or study.controller)
-    pinfo, cinfo = read_model_info(plant), read_model_info(controller)
-    runs = plan(study, pinfo, cinfo)
+    coupling, plant, controller = checked_fmus(study, plant, controller, plant_map, assume_no_feedthrough, log)
+    pinfo, cinfo = coupling.view(read_model_info(plant)), read_model_info(controller)
+    runs = plan(study, pinfo, cinfo, coupling)
     if not runs:
         raise StudyError("the study has no runs")
     infos = {"plant": pinfo, "controller": cinfo}
@@ -161,6 +180,7 @@ def sweep(
                         refs[0],
                         refs[1],
                         reuse,
+                        coupling,
                         key=f"webtension-{batch[0].run_id}-{len(batch)}",
                         pure=False,
                         retries=0,
@@ -225,12 +245,12 @@ def sweep(
     return store.consolidate([r.run_id for r in runs])
 
 
-def run_locally(study: Study, runs, plant, controller, record=("plant.tension",)):
+def run_locally(study: Study, runs, plant, controller, record=("plant.tension",), coupling=None):
     """Rerun some runs of ``study`` in this process (fresh instances): {run_id: trajectory}."""
     from .worker import Runner
 
     settings = settings_of(study)
-    runner = Runner(str(plant), str(controller), reuse=True)
+    runner = Runner(str(plant), str(controller), reuse=True, coupling=coupling)
     out = {}
     try:
         for r in runs:
@@ -241,4 +261,4 @@ def run_locally(study: Study, runs, plant, controller, record=("plant.tension",)
     return out
 
 
-__all__ = ["ClusterLost", "default_fmus", "run_locally", "sweep"]
+__all__ = ["ClusterLost", "checked_fmus", "default_fmus", "run_locally", "sweep"]

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .contract import plant_view
 from .fmuinfo import read_model_info
 from .master import System
 from .metrics import COLUMNS as METRIC_COLUMNS
@@ -78,13 +79,18 @@ def fmu_file(ref) -> str:
 
 
 class Runner:
-    """Runs the runs of studies on one pair of FMUs, reusing the instances (one per thread)."""
+    """Runs the runs of studies on one pair of FMUs, reusing the instances (one per thread).
 
-    def __init__(self, plant: str, controller: str, reuse: bool = True):
+    ``coupling`` (contract.Coupling, checked by the client) couples a third-party plant: its
+    names and units as the contract's; None couples the plant as it is.
+    """
+
+    def __init__(self, plant: str, controller: str, reuse: bool = True, coupling=None):
         self.plant, self.controller = str(plant), str(controller)
         self.reuse = reuse
+        self.coupling = coupling
         self.system = None
-        self.plant_info = read_model_info(self.plant)
+        self.plant_info = plant_view(self.plant, coupling)
         self.controller_info = read_model_info(self.controller)
         self.runs = 0
 
@@ -118,10 +124,11 @@ class Runner:
         """(result, starts, setup seconds, simulation seconds) of one run."""
         t0 = time.perf_counter()
         sc = self.scenario(values, settings)
-        starts = scenario_start_values(sc, self.plant, self.controller)
+        starts = scenario_start_values(sc, self.plant, self.controller, self.coupling)
         if self.system is None or not self.reuse:
             self.close()
-            self.system = System({"plant": self.plant, "controller": self.controller}, PLANT_CONTROLLER)
+            options = self.coupling.system_options() if self.coupling is not None else {}
+            self.system = System({"plant": self.plant, "controller": self.controller}, PLANT_CONTROLLER, **options)
             self.system.initialize(starts)
         else:
             self.system.reset(starts)
@@ -180,19 +187,19 @@ def _key(ref) -> str:
     return ref.sha256 if isinstance(ref, FMURef) else os.fspath(ref)
 
 
-def runner_for(plant_ref, controller_ref, reuse=True) -> Runner:
+def runner_for(plant_ref, controller_ref, reuse=True, coupling=None) -> Runner:
     """This thread's Runner for these FMUs (made on first use, then kept)."""
     cache = getattr(_LOCAL, "runners", None)
     if cache is None:
         cache = _LOCAL.runners = {}
-    key = (_key(plant_ref), _key(controller_ref), reuse)
+    key = (_key(plant_ref), _key(controller_ref), reuse, None if coupling is None else coupling.key())
     r = cache.get(key)
     if r is None:
-        r = cache[key] = Runner(fmu_file(plant_ref), fmu_file(controller_ref), reuse=reuse)
+        r = cache[key] = Runner(fmu_file(plant_ref), fmu_file(controller_ref), reuse=reuse, coupling=coupling)
     return r
 
 
-def run_batch(runs: list, settings: dict, plant_ref, controller_ref, reuse: bool = True) -> list:
+def run_batch(runs: list, settings: dict, plant_ref, controller_ref, reuse: bool = True, coupling=None) -> list:
     """The Dask task: a few runs of a study, in order, on this worker's reused instances."""
-    runner = runner_for(plant_ref, controller_ref, reuse)
+    runner = runner_for(plant_ref, controller_ref, reuse, coupling)
     return [runner.run(run, settings) for run in runs]
