@@ -12,7 +12,7 @@ DIST = Path(os.environ.get("WEBTENSION_DIST", REPO / "dist"))
 PLANT = DIST / "WebPlant.fmu"
 CONTROLLER = DIST / "TensionController.fmu"
 SSP = DIST / "WebTensionSystem.ssp"
-PY_PLANT_SOURCE = REPO / "tests" / "third_party" / "py_web_plant.py"
+EXAMPLES = REPO / "examples" / "third_party_plants"
 
 
 def _build():
@@ -79,9 +79,32 @@ def ssp_file(fmus, tmp_path_factory):
     return str(write_ssp(DIST, tmp_path_factory.mktemp("ssp") / "WebTensionSystem.ssp"))
 
 
+def build_example(script: str, dest) -> str:
+    """An example plant of examples/third_party_plants/ built as its README says (pythonfmu build)."""
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "pythonfmu", "build", "-f", str(EXAMPLES / script), "-d", str(dest)],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 0, out.stderr
+    [fmu] = Path(dest).glob("*.fmu")
+    return str(fmu)
+
+
 @pytest.fixture(scope="session")
 def py_plant_fmu(tmp_path_factory):
-    """The third-party plant (tests/third_party/py_web_plant.py) packaged with pythonfmu."""
-    from webtension_cosim.thirdparty import build_pythonfmu
+    """The example plant with our names and units, no units and no dependencies declared (py_web_plant.py)."""
+    return build_example("py_web_plant.py", tmp_path_factory.mktemp("py_web_plant"))
 
-    return str(build_pythonfmu(PY_PLANT_SOURCE, tmp_path_factory.mktemp("third_party")))
+
+@pytest.fixture(scope="session")
+def vendor_fmu(tmp_path_factory):
+    """The example plant with its own names and units, declared (vendor_roll.py; vendor_roll.map.toml)."""
+    return build_example("vendor_roll.py", tmp_path_factory.mktemp("vendor_roll"))
+
+
+@pytest.fixture(scope="session")
+def vendor_map():
+    return str(EXAMPLES / "vendor_roll.map.toml")

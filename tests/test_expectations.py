@@ -32,6 +32,23 @@ def mean_in(result, name, t0, t1):
     return float(np.mean(window(result, t0, t1)[name]))
 
 
+def assert_e4(r, t_ref):
+    """E4 on the Case 4 run ``r`` at ``t_ref`` (also applied to the third-party example plants)."""
+    dev = r["plant.tension"] - t_ref
+    t = r["time"]
+    inside = np.abs(dev) <= 0.3
+    assert np.mean(inside) > 0.5
+    # The excursions beyond ±0.3 N belong to the overshoot after 2 s and the undershoot after 7 s:
+    # each corner of the speed profile rings the web resonance (≈ 134 rad/s, MODEL.md §4),
+    # which decays within about 2 s.
+    transients = ((t >= 2.0) & (t < 4.0)) | ((t >= 7.0) & (t < 9.0))
+    assert np.all(inside[~transients]), t[~inside & ~transients][:5]
+    after_start = (t >= 2.0) & (t < 3.0)
+    after_end = (t >= 7.0) & (t < 8.0)
+    assert np.max(dev[after_start]) > value_at(r, "plant.tension", 4.5) - t_ref  # overshoot
+    assert np.min(dev[after_end]) < 0.0  # undershoot below t_ref
+
+
 @pytest.mark.parametrize("step", STEPS, ids=["1ms", "2ms"])
 class TestExpectations:
     def test_e1_case1_coulomb_offset_at_rest(self, sim, plant_info, step):
@@ -89,20 +106,7 @@ class TestExpectations:
 
     def test_e4_case4_holds_reference(self, sim, plant_info, step):
         """E4: Case 4 within ±0.3 N most of the time; overshoot after 2 s, undershoot after 7 s."""
-        r = run(sim, "Case4", step)
-        dev = r["plant.tension"] - T_REF_DEFAULT
-        t = r["time"]
-        inside = np.abs(dev) <= 0.3
-        assert np.mean(inside) > 0.5
-        # The excursions beyond ±0.3 N belong to the overshoot after 2 s and the undershoot after 7 s:
-        # each corner of the speed profile rings the web resonance (≈ 134 rad/s, MODEL.md §4),
-        # which decays within about 2 s.
-        transients = ((t >= 2.0) & (t < 4.0)) | ((t >= 7.0) & (t < 9.0))
-        assert np.all(inside[~transients]), t[~inside & ~transients][:5]
-        after_start = (t >= 2.0) & (t < 3.0)
-        after_end = (t >= 7.0) & (t < 8.0)
-        assert np.max(dev[after_start]) > value_at(r, "plant.tension", 4.5) - T_REF_DEFAULT  # overshoot
-        assert np.min(dev[after_end]) < 0.0  # undershoot below t_ref
+        assert_e4(run(sim, "Case4", step), T_REF_DEFAULT)
 
     def test_e5_case4_matches_load_cell(self, sim, plant_info, step):
         """E5: Case 4 against load-cell feedback: max |diff| ≤ 0.3 N, RMS ≤ 0.06 N over 0-10 s."""

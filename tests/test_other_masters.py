@@ -82,8 +82,10 @@ def test_fmpy_ssp_scheme_with_third_party_plant(py_plant_fmu, controller_fmu, tm
     ssp = write_ssp(dist)
     fmus = (str(dist / "WebPlant.fmu"), str(dist / "TensionController.fmu"))
     theirs = run_fmpy_ssp(ssp, "Case4")
-    assert difference(theirs, harness(sim, fmus, "Case4", scheme="jacobi", zero_start=True))[0] <= ROUND_OFF
-    worst, rms = difference(theirs, harness(sim, fmus, "Case4"), t_from=5.0)
+    # (the example plant declares no output dependencies: our master needs to be told it has none)
+    free = {"assume_no_feedthrough": True}
+    assert difference(theirs, harness(sim, fmus, "Case4", scheme="jacobi", zero_start=True, **free))[0] <= ROUND_OFF
+    worst, rms = difference(theirs, harness(sim, fmus, "Case4", **free), t_from=5.0)
     assert worst <= E5_MAX and rms <= E5_RMS, (worst, rms)
     # before the rolls move, the kick of the zero start is held by static friction
-    assert difference(theirs, harness(sim, fmus, "Case4"), t_from=0.0)[0] > ROUND_OFF
+    assert difference(theirs, harness(sim, fmus, "Case4", **free), t_from=0.0)[0] > ROUND_OFF

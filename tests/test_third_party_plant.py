@@ -1,11 +1,19 @@
-"""A plant FMU other than ours (pythonfmu, MODEL.md §1 in plain Python) runs under the same harness.
+"""The example roll models of examples/third_party_plants/ take WebPlant's place (docs/plant-contract.md).
 
-Both plants integrate the same equations independently, so Case 4 and LC with
-either plant agree within the reference table's tolerance (0.01 kgf).
+py_web_plant.py has the contract's names and units and declares neither units nor output
+dependencies (coupled with --assume-no-feedthrough); vendor_roll.py is the same physics with
+names of its own and kN, rpm, deg, mV, mm, declared in its model description (coupled through
+vendor_roll.map.toml).  Both integrate docs/model.md §1 independently of the Rust plant, so:
+
+- Case 4 on either holds E4 (docs/model.md §5.3, as tests/test_expectations.py applies it);
+- Case 4 and LC reproduce the reference table within its 0.01 kgf, as WebPlant does;
+- the vendor plant gives the run of py_web_plant.py to round-off (1e-9 in SI): every value
+  crossed a unit conversion twice, and a wrong factor would be off by orders of magnitude.
 """
 
 import numpy as np
 import pytest
+from test_expectations import assert_e4
 
 from webtension_cosim.scenarios import (
     PLANT_MINIMUM,
@@ -18,15 +26,46 @@ from webtension_cosim.scenarios import (
 )
 from webtension_cosim.simulation import value_at
 
+ROUND_OFF = 1e-9  # SI, the same physics through unit conversions
+
+
+@pytest.fixture(scope="session")
+def examples(py_plant_fmu, vendor_fmu, vendor_map):
+    """{example: (plant FMU, coupling options of simulate())}."""
+    return {
+        "py_web_plant": (py_plant_fmu, {"assume_no_feedthrough": True}),
+        "vendor_roll": (vendor_fmu, {"plant_map": vendor_map}),
+    }
+
+
+@pytest.mark.parametrize("example", ["py_web_plant", "vendor_roll"])
+def test_case4_on_an_example_plant_holds_e4(examples, sim, example):
+    fmu, coupling = examples[example]
+    r = sim(Scenario("Case4"), fmu, **coupling)
+    assert set(PLANT_MINIMUM) <= set(r.dtype.names)
+    assert_e4(r, Scenario("Case4").t_ref)
+
 
 @pytest.mark.parametrize("case", ["Case4", "LC"])
-def test_third_party_plant_reproduces_case(py_plant_fmu, fmus, sim, case):
-    _, controller = fmus
+@pytest.mark.parametrize("example", ["py_web_plant", "vendor_roll"])
+def test_an_example_plant_reproduces_the_reference_table(examples, fmus, sim, example, case):
+    fmu, coupling = examples[example]
     sc = Scenario(case=case)
-    theirs = sim(sc, py_plant_fmu, controller)
-    ours = sim(sc)
-    assert set(PLANT_MINIMUM) <= set(theirs.dtype.names)
+    theirs, ours = sim(sc, fmu, **coupling), sim(sc)
     diff = theirs["plant.tension"] - ours["plant.tension"]
     assert np.max(np.abs(diff)) <= from_kgf(REFERENCE_TOLERANCE_KGF), to_kgf(np.max(np.abs(diff)))
     for t, ref in zip(REFERENCE_TIMES, REFERENCE_KGF[case]):
         assert to_kgf(value_at(theirs, "plant.tension", t)) == pytest.approx(ref, abs=REFERENCE_TOLERANCE_KGF)
+
+
+def test_kn_rpm_deg_mv_give_the_same_run_as_si(examples, sim):
+    si_fmu, si = examples["py_web_plant"]
+    vendor_fmu, vendor = examples["vendor_roll"]
+    a, b = sim(Scenario("Case4"), si_fmu, **si), sim(Scenario("Case4"), vendor_fmu, **vendor)
+    assert a.dtype.names == b.dtype.names and len(a.dtype.names) == 17  # every output, by contract name
+    for name in a.dtype.names:
+        assert np.max(np.abs(a[name] - b[name])) <= ROUND_OFF, name
+    assert b["plant.tension"][0] == pytest.approx(4.903325, rel=1e-15)  # N, not kN
+    # m/min, mm and rpm converted to SI agree with each other: v = R omega
+    np.testing.assert_allclose(b["plant.v_r"], b["plant.R_r"] * b["plant.omega_r"], rtol=1e-12, atol=1e-12)
+    assert np.max(b["plant.v_r"]) == pytest.approx(3.5, rel=0.005)  # m/s: the profile's final speed (E7)

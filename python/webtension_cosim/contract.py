@@ -98,7 +98,11 @@ TERMS = {t.name: t for t in CONTRACT}
 #: The plant outputs the controller reads (scenarios.PLANT_CONTROLLER): they must not feed through.
 CONNECTED = ("tension", "omega_u", "omega_r", "theta_u", "theta_r")
 INPUTS = ("u_u", "u_r")
-_CAUSALITY = {"output": ("continuous", "discrete"), "input": ("continuous", "discrete"), "parameter": ("fixed", "tunable")}
+_CAUSALITY = {
+    "output": ("continuous", "discrete"),
+    "input": ("continuous", "discrete"),
+    "parameter": ("fixed", "tunable"),
+}
 
 
 class PlantError(StudyError):
@@ -163,7 +167,9 @@ class Coupling:
                 v, name=contract, unit=TERMS[contract].unit, start=_si(v.start, a), min=lo, max=hi, display_unit=None
             )
         renamed = {a.name: c for c, a in aliases.items() if a.name != c}
-        return PlantView(**{f: getattr(info, f) for f in info.__dataclass_fields__} | {"variables": variables}, renamed=renamed)
+        return PlantView(
+            **{f: getattr(info, f) for f in info.__dataclass_fields__} | {"variables": variables}, renamed=renamed
+        )
 
 
 def _si(x, a: Alias):
@@ -239,7 +245,9 @@ class Report:
             out.extend(_wrap(x) for x in self.hints)
         out.append("")
         if self.problems:
-            out.append(f"{self.fmu} does not meet the plant contract: {len(self.problems)} problem(s); a run is refused")
+            out.append(
+                f"{self.fmu} does not meet the plant contract: {len(self.problems)} problem(s); a run is refused"
+            )
         else:
             out.append(f"{self.fmu} meets the plant contract (docs/plant-contract.md)")
         return "\n".join(out)
@@ -320,7 +328,9 @@ class _Checker:
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             if entry:
                 row.name = f"{name}?"
-                self.problem(f"{t.name}: the mapping names {name!r}, but {info.model_name} has no variable {name!r}{hint}")
+                self.problem(
+                    f"{t.name}: the mapping names {name!r}, but {info.model_name} has no variable {name!r}{hint}"
+                )
             elif t.required:
                 self.problem(
                     f"{t.name}: missing: {info.model_name} has no variable {t.name!r}{hint} (expected: a Real "
@@ -348,7 +358,9 @@ class _Checker:
                 for b in bad:
                     self.problem(f"{label}: {b}")
             else:
-                self.r.warnings.append(f"{label} {' and '.join(bad)}: not used as the contract's {t.name}; {t.if_missing}")
+                self.r.warnings.append(
+                    f"{label} {' and '.join(bad)}: not used as the contract's {t.name}; {t.if_missing}"
+                )
             return None
         conv = self.conversion(t, v, entry, label, row)
         if conv is None:

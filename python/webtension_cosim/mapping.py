@@ -104,18 +104,18 @@ def parse_mapping(data: dict, source: str, contract_names) -> Mapping:
         if isinstance(value, str):
             value = {"name": value}
         if not isinstance(value, dict):
-            problems.append(f"{label}: give the model's name (\"name\") or a table {{ name = ..., unit = ... }}")
+            problems.append(f'{label}: give the model\'s name ("name") or a table {{ name = ..., unit = ... }}')
             continue
         extra = sorted(set(value) - {"name", "unit", "factor", "offset"})
         if extra:
             problems.append(f"{label}: unknown key(s) {', '.join(extra)} (known: name, unit, factor, offset)")
         name = value.get("name")
         if not isinstance(name, str) or not name:
-            problems.append(f"{label}: no name (the model's variable, e.g. name = \"web_force\")")
+            problems.append(f'{label}: no name (the model\'s variable, e.g. name = "web_force")')
             continue
         unit = value.get("unit")
         if unit is not None and not isinstance(unit, str):
-            problems.append(f"{label}: unit must be text, e.g. unit = \"kN\"")
+            problems.append(f'{label}: unit must be text, e.g. unit = "kN"')
             unit = None
         if unit is not None:
             from .units import UnitError

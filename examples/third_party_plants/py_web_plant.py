@@ -1,11 +1,17 @@
-"""A third-party web plant: MODEL.md §1 written independently in plain Python.
+"""A roll model of your own, as a pythonfmu class: the web transport of docs/model.md §1 in plain Python.
 
-Packaged as an FMI 2.0 Co-Simulation FMU with pythonfmu (see
-tests/test_third_party_plant.py), it offers the plant side of INTERFACE.md
-and replaces WebPlant next to our TensionController without any change to
-the controller.  It shares no code with the Rust plant: fixed-step RK4 with
-the friction mode (stuck or sliding, Karnopp) decided at the start of each
-sub-step.  Parameters have the MODEL.md §4 defaults.
+It has the plant contract's names and units (docs/plant-contract.md) and declares nothing
+beyond what pythonfmu writes: no units and no output dependencies.  Build, check and couple it
+(README.md beside this file):
+
+    python -m pythonfmu build -f py_web_plant.py            # -> PyWebPlant.fmu
+    webtension-cosim check-plant PyWebPlant.fmu --assume-no-feedthrough
+    webtension-cosim run --plant PyWebPlant.fmu --assume-no-feedthrough --case Case4
+
+It shares no code with the Rust plant: fixed-step RK4 with the friction mode (stuck or
+sliding, Karnopp) decided at the start of each sub-step.  Its outputs are functions of its
+state only (do_step integrates, the getters return the state): that is what
+--assume-no-feedthrough asserts.  Parameters have the docs/model.md §4 defaults.
 """
 
 import math
@@ -14,8 +20,8 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
 
 class PyWebPlant(Fmi2Slave):
-    author = "webtension harness"
-    description = "Unwind/rewind web transport (MODEL.md section 1), independent Python implementation"
+    author = "webtension examples"
+    description = "Unwind/rewind web transport (docs/model.md section 1), independent Python implementation"
 
     PARAMETERS = {
         # name: (default, description)
