@@ -292,10 +292,9 @@ def test_the_trial_passes_for_ours_and_the_examples(plant_fmu, py_plant_fmu, ven
     for fmu, m, assume in ((plant_fmu, None, False), (py_plant_fmu, None, True), (vendor_fmu, vendor_map, False)):
         r = check_plant(fmu, m, assume)
         run_trial(r, fmu, controller_fmu)
-        assert r.ok and len(r.trial) == 5, r.text()
-        assert r.trial[1].startswith(
-            "  at t = 0: theta_u = 0, theta_r = 0, omega_u = 0, omega_r = 0, tension = 4.90332 N"
-        )
+        assert r.ok and len(r.trial) == 6, r.text()
+        assert r.trial[1].split() == "at t = 0: theta_u = 0, theta_r = 0, omega_u = 0, omega_r = 0".split()
+        assert r.trial[2].split()[:3] == ["tension", "=", "4.90332"]
 
 
 # ------------------------------------------------------------------------------ without plant parameters

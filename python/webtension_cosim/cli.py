@@ -197,13 +197,11 @@ def cmd_sweep(args):
             scheduler=args.scheduler,
             plant=plant,
             controller=controller,
-            plant_map=args.map,
-            assume_no_feedthrough=args.assume_no_feedthrough,
+            coupling=coupling,  # checked above
             progress=False if args.quiet else None,
             batch_size=args.batch_size,
             retry_failed=args.retry_failed,
             flush_rows=args.flush_rows,
-            log=lambda m: None,  # (the plant check's summary is printed above)
         )
     except StudyError as e:
         print("webtension-cosim sweep: the study was refused before any run:", file=sys.stderr)

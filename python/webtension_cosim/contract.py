@@ -116,6 +116,7 @@ class Alias:
     name: str
     factor: float = 1.0
     offset: float = 0.0
+    unit: str = field(default="", compare=False)  # where the conversion comes from, for people
 
     @property
     def converts(self) -> bool:
@@ -258,8 +259,9 @@ class Report:
         if not (conv or self.warnings or self.notes):
             return ""
         lines = [f"plant {self.fmu}: meets the plant contract (webtension-cosim check-plant for the details)"]
-        for c, a in conv.items():
-            lines.append(f"  {c} is {a.name}" + (f", SI = {a.factor!r} x value + {a.offset!r}" if a.converts else ""))
+        if conv:
+            pairs = [f"{c} = {a.name}" + (f" [{a.unit}]" if a.converts else "") for c, a in conv.items()]
+            lines.append(_wrap("coupled as: " + ", ".join(pairs)))
         lines += [_wrap(f"warning: {w}") for w in self.warnings] + [_wrap(f"note: {n}") for n in self.notes]
         return "\n".join(lines)
 
@@ -332,13 +334,14 @@ class _Checker:
                     f"{t.name}: the mapping names {name!r}, but {info.model_name} has no variable {name!r}{hint}"
                 )
             elif t.required:
+                among = self.candidates(t)
                 self.problem(
-                    f"{t.name}: missing: {info.model_name} has no variable {t.name!r}{hint} (expected: a Real "
-                    f"{t.kind} in {t.unit}, {t.meaning}); if it has one under another name, map it "
-                    f'({t.name} = "<its name>" in the [variables] of a mapping file, --map)'
+                    f"{t.name}: missing: {info.model_name} has no variable {t.name!r}{hint} (a Real {t.kind} in "
+                    f"{t.unit}: {t.meaning}). If it has one under another name"
+                    + (f" (its {t.kind}s in a unit of this kind: {among})" if among else "")
+                    + f', map it: {t.name} = "<its name>" in the [variables] of a mapping file (--map)'
                 )
             else:
-                row.conversion = f"({t.if_missing})"
                 self.r.notes.append(f"{t.name}: not in the model: {t.if_missing}")
             return None
         v = info.variables[name]
@@ -365,12 +368,25 @@ class _Checker:
         conv = self.conversion(t, v, entry, label, row)
         if conv is None:
             return None
-        alias = Alias(name, *conv)
+        alias = Alias(name, *conv, unit=row.unit if v.unit else (entry.unit or "factor/offset" if entry else ""))
         if t.name in CONNECTED:
             row.depends = self.dependencies(t, name, label)
         elif t.kind == "output":
             row.depends = "(not connected)"
         return alias
+
+    def candidates(self, t: Term) -> str:
+        """The model's variables that could be ``t`` by causality and unit ("" if none or too many)."""
+        dims = table()[t.unit].dims
+        mapped = {e.name for e in self.mapping.entries.values()} if self.mapping else set()
+        found = []
+        for n, v in self.info.variables.items():
+            if v.causality != t.kind or v.type != "Real" or n in mapped or n in TERMS:
+                continue
+            u = self.info.units.get(v.unit) or table().get(v.unit)
+            if u is not None and u.dims == dims:
+                found.append(f"{n} [{v.unit}]")
+        return ", ".join(found) if 0 < len(found) <= 6 else ""
 
     def conversion(self, t: Term, v, entry, label, row) -> tuple[float, float] | None:
         """(factor, offset) of the model's value to SI, None (with a problem noted) if there is none."""

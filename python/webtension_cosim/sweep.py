@@ -103,6 +103,10 @@ def _client(workers, scheduler):
         except (OSError, TimeoutError) as e:
             raise ClusterLost(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
     n = workers or os.cpu_count() or 1
+    # the scheduler's HTTP server moves off a port another cluster has taken; that is no news here
+    import warnings
+
+    warnings.filterwarnings("ignore", message="Port [0-9]+ is already in use", category=UserWarning)
     cluster = LocalCluster(
         n_workers=n,
         threads_per_worker=1,
@@ -124,6 +128,7 @@ def sweep(
     controller=None,
     plant_map=None,
     assume_no_feedthrough: bool | None = None,
+    coupling=None,
     progress: bool | None = None,
     batch_size: int | None = None,
     retry_failed: bool = False,
@@ -137,13 +142,17 @@ def sweep(
     ``workers``: processes of a local cluster (default: one per core); ``scheduler``: the
     address of an existing Dask scheduler instead.  ``progress``: None shows a bar on a
     terminal only.  Rows are written every ``flush_rows`` rows or ``flush_seconds``.
-    ``plant_map``/``assume_no_feedthrough`` (default: the study's) couple a third-party plant.
+    ``plant_map``/``assume_no_feedthrough`` (default: the study's) couple a third-party plant;
+    ``coupling`` (contract.couple's) instead of them skips the check, made already.
     Raises StudyError (naming the axis and the value) before any run for a bad study, and
     contract.PlantError (naming the variable) for a plant that does not meet the contract:
     then nothing is written.
     """
     log = log or (lambda msg: print(msg, file=sys.stderr))
-    coupling, plant, controller = checked_fmus(study, plant, controller, plant_map, assume_no_feedthrough, log)
+    if coupling is None:
+        coupling, plant, controller = checked_fmus(study, plant, controller, plant_map, assume_no_feedthrough, log)
+    else:
+        plant, controller = default_fmus(plant or study.plant, controller or study.controller)
     pinfo, cinfo = coupling.view(read_model_info(plant)), read_model_info(controller)
     runs = plan(study, pinfo, cinfo, coupling)
     if not runs:

@@ -89,8 +89,10 @@ def run_trial(report: Report, plant, controller) -> None:
     _drives_off(report, rest, off)
     du, dr = brake["omega_u"] - off["omega_u"], drive["omega_r"] - off["omega_r"]
     lines.append(
-        f"  u_u = {U_u:.4g} V (brakes):  omega_u up to {brake['omega_u']:+.4g} rad/s, "
-        f"{'slower' if du < 0 else 'not slower'} than with 0 V"
+        _line(
+            f"u_u = {U_u:.4g} V (brakes):",
+            f"omega_u up to {brake['omega_u']:+.4g} rad/s, {'slower' if du < 0 else 'not slower'} than with 0 V",
+        )
     )
     if not du < -EPS:
         report.problems.append(
@@ -98,8 +100,10 @@ def run_trial(report: Report, plant, controller) -> None:
             f"{brake['omega_u']:+.4g} rad/s against {off['omega_u']:+.4g} with 0 V: does u_u act the other way?"
         )
     lines.append(
-        f"  u_r = {U_r:.4g} V (drives): omega_r up to {drive['omega_r']:+.4g} rad/s, "
-        f"{'faster' if dr > 0 else 'not faster'} than with 0 V"
+        _line(
+            f"u_r = {U_r:.4g} V (drives):",
+            f"omega_r up to {drive['omega_r']:+.4g} rad/s, {'faster' if dr > 0 else 'not faster'} than with 0 V",
+        )
     )
     if not dr > EPS:
         report.problems.append(
@@ -108,14 +112,17 @@ def run_trial(report: Report, plant, controller) -> None:
         )
 
 
+def _line(label: str, text: str) -> str:
+    return f"  {label:<24}{text}"
+
+
 def _start(report: Report, rest: dict, starts: dict):
     t0 = starts.get("tension_0")
     given = f" (tension_0 = {t0:.6g} N)" if t0 is not None else " (its own initial tension)"
     report.trial.append(
-        "  at t = 0: "
-        + ", ".join(f"{n} = {rest[n]:.6g}" for n in ("theta_u", "theta_r", "omega_u", "omega_r"))
-        + f", tension = {rest['tension']:.6g} N{given}"
+        _line("at t = 0:", ", ".join(f"{n} = {rest[n]:.6g}" for n in ("theta_u", "theta_r", "omega_u", "omega_r")))
     )
+    report.trial.append(_line("", f"tension = {rest['tension']:.6g} N{given}"))
     for n in ("theta_u", "theta_r"):
         if not abs(rest[n]) <= EPS:
             report.problems.append(
@@ -134,9 +141,13 @@ def _start(report: Report, rest: dict, starts: dict):
 
 def _drives_off(report: Report, rest: dict, off: dict):
     report.trial.append(
-        f"  drives off:       omega_u up to {off['omega_u']:+.4g} rad/s, omega_r up to {off['omega_r']:+.4g} rad/s, "
-        f"theta_u = {off['theta_u']:+.3g} rad, theta_r = {off['theta_r']:+.3g} rad, "
-        f"tension {rest['tension']:.4g} -> {off['tension']:.4g} N"
+        _line("drives off:", f"omega_u up to {off['omega_u']:+.4g} rad/s, omega_r up to {off['omega_r']:+.4g} rad/s,")
+        + "\n"
+        + _line(
+            "",
+            f"theta_u = {off['theta_u']:+.3g} rad, theta_r = {off['theta_r']:+.3g} rad, "
+            f"tension {rest['tension']:.4g} -> {off['tension']:.4g} N",
+        )
     )
     moved = False
     for n, sign, what in (("omega_u", 1, "forward (omega_u > 0)"), ("omega_r", -1, "back (omega_r < 0)")):
