@@ -5,15 +5,17 @@ checker reads the model description, so that is what it must catch, before any r
 the variable; and a refused run or study leaves no file behind.
 """
 
+import hashlib
+import re
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
 import pytest
-from conftest import DIST
+from conftest import DIST, REPO
 
 from webtension_cosim import cli
-from webtension_cosim.contract import CONTRACT, PlantError, check_plant, couple
+from webtension_cosim.contract import CONTRACT, Alias, Coupling, PlantError, check_plant, couple
 from webtension_cosim.fmuinfo import read_model_info
 from webtension_cosim.master import MasterError, System
 from webtension_cosim.scenarios import PLANT_CONTROLLER, Scenario, start_values
@@ -368,3 +370,18 @@ def test_run_ids_include_the_coupling(vendor_fmu, vendor_map):
     assert '"tension":{"factor":"408f400000000000","name":"web_force","offset":"0000000000000000"}' in coupled
     assert coupled.replace(coupled[coupled.index(',"coupling"') : coupled.index(',"fmus"')], "") == plain
     assert run_id("Case4", {}, 10.0, 1e-3, guids, {"plant": {}}) == run_id("Case4", {}, 10.0, 1e-3, guids)
+
+
+def test_the_coupled_run_document_of_studies_md():
+    """docs/studies.md, "Run ids": run 0 of the worked example with tension = web_force in kN."""
+    doc = (REPO / "docs" / "studies.md").read_text(encoding="utf-8")
+    documented, rid = re.search(
+        r'```\n(\{"case":"Case4","coupling".*?)\n```\n\nwhose id is `([0-9a-f]{16})`', doc
+    ).groups()
+    coupling = Coupling({"tension": Alias("web_force", 1000.0, 0.0), "omega_u": Alias("omega_u")})
+    values = {"controller.tension_ref": 0.3 * 9.80665, "plant.C_u": 0.03508394147264078}
+    guids = {"plant": "{00000000-0000-0000-0000-00000000aaaa}", "controller": "{00000000-0000-0000-0000-00000000bbbb}"}
+    assert run_document("Case4", values, 10.0, 0.001, guids, {"plant": coupling.canonical()}) == documented
+    assert hashlib.sha256(documented.encode()).hexdigest()[:16] == rid
+    assert run_id("Case4", values, 10.0, 0.001, guids, {"plant": coupling.canonical()}) == rid
+    assert run_id("Case4", values, 10.0, 0.001, guids) == "133b56dab53c1b2a"  # the worked example's, uncoupled
