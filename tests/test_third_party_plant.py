@@ -69,3 +69,29 @@ def test_kn_rpm_deg_mv_give_the_same_run_as_si(examples, sim):
     # m/min, mm and rpm converted to SI agree with each other: v = R omega
     np.testing.assert_allclose(b["plant.v_r"], b["plant.R_r"] * b["plant.omega_r"], rtol=1e-12, atol=1e-12)
     assert np.max(b["plant.v_r"]) == pytest.approx(3.5, rel=0.005)  # m/s: the profile's final speed (E7)
+
+
+def test_a_study_on_the_vendor_plant_gives_the_runs_of_simulate(examples, controller_fmu, sim, tmp_path):
+    """A Dask study through the mapping: each run equals a fresh simulate() bit for bit (the
+    second reused the first's instances, fmi2Reset), and the ids are those of its plan."""
+    import pyarrow.parquet as pq
+
+    from webtension_cosim import Study, sweep
+    from webtension_cosim.contract import couple
+    from webtension_cosim.fmuinfo import read_model_info
+    from webtension_cosim.spec import plan
+
+    fmu, opts = examples["vendor_roll"]
+    study = Study.grid("Case4", {"controller.tension_ref": ["0.3 kgf", "0.5 kgf"]}, record=("plant.tension",))
+    out = tmp_path / "s.parquet"
+    table = sweep(study, out, workers=1, plant=fmu, controller=controller_fmu, progress=False, log=print, **opts)
+    rows = table.to_pylist()
+    assert [r["status"] for r in rows] == ["ok", "ok"], rows
+    coupling, _ = couple(fmu, opts["plant_map"])
+    runs = plan(study, coupling.view(read_model_info(fmu)), read_model_info(controller_fmu), coupling)
+    assert [r["run_id"] for r in rows] == [r.run_id for r in runs]
+    for row, t_ref in zip(rows, (0.3 * 9.80665, 0.5 * 9.80665)):
+        fresh = sim(Scenario("Case4", t_ref=t_ref), fmu, **opts)
+        traj = pq.read_table(out.with_name("s.parquet.trajectories") / f"{row['run_id']}.parquet")
+        assert traj["plant.tension"].to_numpy().tolist() == fresh["plant.tension"].tolist()
+        assert row["final_tension"] == fresh["plant.tension"][-1]
