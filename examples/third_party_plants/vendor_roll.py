@@ -96,13 +96,13 @@ class VendorRoll(Fmi2Slave):
         for name, (attr, unit, text) in INPUTS.items():
             self._register(name, attr, unit, text, causality=Fmi2Causality.input)
         for name, (attr, unit, _, text) in PARAMETERS.items():
-            self._register(
-                name, attr, unit, text, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed
-            )
+            self._register(name, attr, unit, text, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
         for name, (attr, unit, text) in OUTPUTS.items():
             f = _factor(unit)
             self.register_variable(
-                Real(name, causality=Fmi2Causality.output, description=text, getter=lambda a=attr, f=f: self._out(a) / f)
+                Real(
+                    name, causality=Fmi2Causality.output, description=text, getter=lambda a=attr, f=f: self._out(a) / f
+                )
             )
 
     def _register(self, name, attr, unit, text, **kw):

@@ -168,9 +168,8 @@ class Coupling:
                 v, name=contract, unit=TERMS[contract].unit, start=_si(v.start, a), min=lo, max=hi, display_unit=None
             )
         renamed = {a.name: c for c, a in aliases.items() if a.name != c}
-        return PlantView(
-            **{f: getattr(info, f) for f in info.__dataclass_fields__} | {"variables": variables}, renamed=renamed
-        )
+        fields = {f: getattr(info, f) for f in ModelInfo.__dataclass_fields__}
+        return PlantView(**fields | {"variables": variables}, renamed=renamed, coupled=frozenset(aliases))
 
 
 def _si(x, a: Alias):
@@ -182,9 +181,10 @@ class PlantView(ModelInfo):
     """A plant's ModelInfo through its Coupling: contract variables by contract name, in SI."""
 
     renamed: dict = field(default_factory=dict)  # the model's name -> contract name
+    coupled: frozenset = frozenset()  # the contract names whose values the master converts or renames
 
     def declared_unit(self, name: str) -> Unit | None:
-        if name in TERMS and name in self.variables:
+        if name in self.coupled:
             return table()[TERMS[name].unit]
         return super().declared_unit(name)
 
