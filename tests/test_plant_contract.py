@@ -385,3 +385,10 @@ def test_the_coupled_run_document_of_studies_md():
     assert hashlib.sha256(documented.encode()).hexdigest()[:16] == rid
     assert run_id("Case4", values, 10.0, 0.001, guids, {"plant": coupling.canonical()}) == rid
     assert run_id("Case4", values, 10.0, 0.001, guids) == "133b56dab53c1b2a"  # the worked example's, uncoupled
+
+
+def test_check_plant_exit_status_for_files_that_do_not_exist(py_plant_fmu, tmp_path, capsys):
+    assert cli.main(["check-plant", str(tmp_path / "Nope.fmu")]) == 2
+    assert "Nope.fmu: no such file" in capsys.readouterr().err
+    assert cli.main(["check-plant", py_plant_fmu, "--map", str(tmp_path / "nope.toml"), "--no-trial"]) == 2
+    assert "nope.toml" in capsys.readouterr().err
