@@ -5,7 +5,7 @@ The binaries are read with the system's tools (binutils, mingw-w64's objdump), i
 the packager's own checks, and driven by a C host (tests/platforms/fmu_host.c) compiled
 natively and with mingw-w64, the Windows one run under wine.
 
-These tests need gcc, binutils, mingw-w64 and wine64 (scripts/setup installs them). Under
+These tests need gcc, binutils, mingw-w64, wine64 and valgrind (scripts/setup installs them). Under
 ``scripts/run-tests`` (WEBTENSION_REQUIRE_PLATFORMS=1) a missing tool or FMU is a failure; in a
 plain ``pytest`` run it is a skip with the reason. The reproducibility test rebuilds everything
 in another folder (a few minutes); outside run-tests it runs only with
@@ -369,6 +369,45 @@ def test_startup_tension_is_the_papers_on_both_platforms(startup_runs):
         kgf = rows[i][1] / G
         assert abs(kgf - 0.509) <= 0.01, f"{name}: tension at 9.9 s is {kgf:.4f} kgf, expected 0.509 (MODEL.md §5)"
         assert abs(rows[0][1] / G - 0.5) < 1e-6, f"{name}: t(0) = {rows[0][1]} N, expected 0.5 kgf"
+
+
+# ---- a whole life cycle under valgrind ------------------------------------------------------
+
+
+def test_life_cycle_under_valgrind_has_no_memory_error_or_leak(hosts, extracted):
+    """The C host's lifecycle mode drives both linux64 binaries through instantiate (and two
+    refused instantiations), initialization, 1000 coupled steps, FMU states got, set,
+    serialized, deserialized and freed (and foreign or corrupt ones refused), the error paths,
+    reset and a second run, terminate and free: every status as FMI 2.0 says, and memcheck finds
+    no invalid access and no lost block (valgrind --error-exitcode=1)."""
+    linux, _ = hosts
+    cmd = [
+        tool("valgrind"),
+        "--error-exitcode=1",
+        "--leak-check=full",
+        "--errors-for-leak-kinds=definite,indirect",
+        "--show-leak-kinds=definite,indirect",
+        linux,
+        "lifecycle",
+        extracted["WebPlant"],
+        extracted["TensionController"],
+    ]
+    p = subprocess.run([str(a) for a in cmd], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stdout + p.stderr[-4000:]
+    assert "lifecycle: ok" in p.stdout
+    assert "ERROR SUMMARY: 0 errors" in p.stderr
+    assert "definitely lost: 0 bytes" in p.stderr or "no leaks are possible" in p.stderr
+    # the refused calls were told to the host's logger, each naming why
+    for reason in (
+        "does not match",
+        "fmi2CoSimulation",
+        "unknown value reference",
+        "not a finite number",
+        "another FMU",
+        "checksum",
+        "not allowed in state Terminated",
+    ):
+        assert reason in p.stderr, reason
 
 
 # ---- reproducibility ----------------------------------------------------------------------

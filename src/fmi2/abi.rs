@@ -18,8 +18,8 @@ use super::{modeldesc, Category, Model, Status};
 use fmi_sys::fmi2 as sys;
 use std::cell::{Cell, RefCell};
 use std::ffi::{c_char, CStr};
-use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::Once;
+use std::panic::{catch_unwind, AssertUnwindSafe, PanicHookInfo};
+use std::sync::{Once, OnceLock};
 
 const TYPES_PLATFORM: &CStr = c"default";
 const VERSION: &CStr = c"2.0";
@@ -50,28 +50,35 @@ thread_local! {
 
 static HOOK: Once = Once::new();
 
+/// The hook that was installed before ours (within an FMU binary: the runtime's default one).
+static PREVIOUS: OnceLock<Box<dyn Fn(&PanicHookInfo<'_>) + Sync + Send + 'static>> = OnceLock::new();
+
 /// Installs, once per process (per copy of the Rust runtime: each FMU binary has its own), a
 /// panic hook that stays silent for panics inside FMU calls (their message goes to the FMU's
 /// logger instead of the host's stderr) and hands every other panic to the hook that was there
-/// before, so a Rust program that links this crate keeps its own panic reporting.
+/// before, so a Rust program that links this crate keeps its own panic reporting. The hook is a
+/// plain function (no captured data, so installing it allocates nothing that a host unloading
+/// the FMU's library could see leak).
 fn install_panic_hook() {
     HOOK.call_once(|| {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            if IN_CALL.with(|c| c.get()) > 0 {
-                let what = info
-                    .payload()
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| info.payload().downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "unknown panic".into());
-                let at = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
-                LAST_PANIC.with(|p| *p.borrow_mut() = Some(format!("{what}{at}")));
-            } else {
-                previous(info);
-            }
-        }));
+        let _ = PREVIOUS.set(std::panic::take_hook());
+        std::panic::set_hook(Box::new(quiet_hook));
     });
+}
+
+fn quiet_hook(info: &PanicHookInfo<'_>) {
+    if IN_CALL.with(|c| c.get()) > 0 {
+        let what = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        let at = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
+        LAST_PANIC.with(|p| *p.borrow_mut() = Some(format!("{what}{at}")));
+    } else if let Some(previous) = PREVIOUS.get() {
+        previous(info);
+    }
 }
 
 /// Runs `f` with panics caught and silenced; `Err` carries the panic's message.

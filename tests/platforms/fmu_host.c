@@ -5,6 +5,7 @@
  * the same master and their results compared bit for bit (tests/test_platforms.py).
  *
  *   fmu_host cosim PLANT_DIR CONTROLLER_DIR STOP STEP OUT.csv
+ *   fmu_host lifecycle PLANT_DIR CONTROLLER_DIR
  *
  * PLANT_DIR and CONTROLLER_DIR are unzipped FMUs (WebPlant.fmu, TensionController.fmu). The
  * host reads each modelDescription.xml (modelIdentifier, GUID, value references and start
@@ -13,8 +14,13 @@
  * writes "time,tension" at every communication point from 0 to STOP (%.17g, so the numbers
  * round-trip exactly).
  *
- * Further modes (an FMU life-cycle run for valgrind, say) are added as entries of `modes` in
- * main(); the loading, XML and FMU helpers below do not depend on the mode.
+ * "lifecycle" drives both FMUs through a whole life cycle (instantiate, initialize, 1000 coupled
+ * steps, FMU states got, set, serialized, deserialized and freed, reset and a second run, the
+ * error paths a host can hit, terminate, free) and checks every status; it exits 0 only if each
+ * call returned what FMI 2.0 says it must (tests/test_valgrind.py runs it under valgrind).
+ *
+ * Further modes are added as entries of `modes` in main(); the loading, XML and FMU helpers
+ * below do not depend on the mode.
  *
  * The FMI 2.0 types are declared here (the ABI of fmi2TypesPlatform.h / fmi2FunctionTypes.h
  * for the "default" types platform) so that the host needs no header from elsewhere.
@@ -76,6 +82,14 @@ typedef fmi2Status (*Component_t)(fmi2Component);
 typedef fmi2Status (*GetReal_t)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Real *);
 typedef fmi2Status (*SetReal_t)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Real *);
 typedef fmi2Status (*DoStep_t)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
+typedef void *fmi2FMUstate;
+typedef char fmi2Byte;
+typedef fmi2Status (*GetFMUstate_t)(fmi2Component, fmi2FMUstate *);
+typedef fmi2Status (*SetFMUstate_t)(fmi2Component, fmi2FMUstate);
+typedef fmi2Status (*FreeFMUstate_t)(fmi2Component, fmi2FMUstate *);
+typedef fmi2Status (*SerializedFMUstateSize_t)(fmi2Component, fmi2FMUstate, size_t *);
+typedef fmi2Status (*SerializeFMUstate_t)(fmi2Component, fmi2FMUstate, fmi2Byte *, size_t);
+typedef fmi2Status (*DeSerializeFMUstate_t)(fmi2Component, const fmi2Byte *, size_t, fmi2FMUstate *);
 
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
                    fmi2String message, ...) {
@@ -223,6 +237,13 @@ typedef struct {
     GetReal_t get_real;
     SetReal_t set_real;
     DoStep_t do_step;
+    Component_t reset;
+    GetFMUstate_t get_state;
+    SetFMUstate_t set_state;
+    FreeFMUstate_t free_state;
+    SerializedFMUstateSize_t state_size;
+    SerializeFMUstate_t serialize;
+    DeSerializeFMUstate_t deserialize;
 } Fmu;
 
 static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
@@ -252,6 +273,13 @@ static void fmu_load(Fmu *f, const char *dir) {
     f->get_real = (GetReal_t)need(f, "fmi2GetReal");
     f->set_real = (SetReal_t)need(f, "fmi2SetReal");
     f->do_step = (DoStep_t)need(f, "fmi2DoStep");
+    f->reset = (Component_t)need(f, "fmi2Reset");
+    f->get_state = (GetFMUstate_t)need(f, "fmi2GetFMUstate");
+    f->set_state = (SetFMUstate_t)need(f, "fmi2SetFMUstate");
+    f->free_state = (FreeFMUstate_t)need(f, "fmi2FreeFMUstate");
+    f->state_size = (SerializedFMUstateSize_t)need(f, "fmi2SerializedFMUstateSize");
+    f->serialize = (SerializeFMUstate_t)need(f, "fmi2SerializeFMUstate");
+    f->deserialize = (DeSerializeFMUstate_t)need(f, "fmi2DeSerializeFMUstate");
 }
 
 static void check(const Fmu *f, const char *what, fmi2Status s) {
@@ -367,12 +395,143 @@ static int mode_cosim(int argc, char **argv) {
     return 0;
 }
 
+/* ---- mode "lifecycle": every stage of an instance's life, error paths included ------------ */
+
+/* A call must return `want`; the first that does not ends the run with status 1. */
+static void expect(const Fmu *f, const char *what, fmi2Status got, fmi2Status want) {
+    if (got != want) die("%s: %s returned %d, expected %d", f->md.identifier, what, (int)got, (int)want);
+}
+
+/* Instantiate, set the Case 4 start (as mode cosim), initialize with the values propagated. */
+static void start_pair(Fmu *plant, Fmu *controller, const Links *p2c, const Links *c2p, double stop) {
+    check(plant, "fmi2SetupExperiment", plant->setup_experiment(plant->c, 0, 0.0, 0.0, 1, stop));
+    check(controller, "fmi2SetupExperiment", controller->setup_experiment(controller->c, 0, 0.0, 0.0, 1, stop));
+    const double t_ref = start_real(&controller->md, "tension_ref");
+    const double tension_0 = t_ref + (start_real(&plant->md, "C_su") - start_real(&controller->md, "C_hat")) /
+                                         start_real(&plant->md, "R_u0");
+    set(plant, vr(&plant->md, "tension_0"), tension_0);
+    set(controller, vr(&controller->md, "tension_meas"), tension_0);
+    check(plant, "fmi2EnterInitializationMode", plant->enter_init(plant->c));
+    check(controller, "fmi2EnterInitializationMode", controller->enter_init(controller->c));
+    propagate(p2c, plant, controller);
+    propagate(c2p, controller, plant);
+    check(plant, "fmi2ExitInitializationMode", plant->exit_init(plant->c));
+    check(controller, "fmi2ExitInitializationMode", controller->exit_init(controller->c));
+}
+
+/* n coupled steps of h from t0; returns the plant's tension at the end. */
+static double steps(Fmu *plant, Fmu *controller, const Links *p2c, const Links *c2p, double t0, double h, long n) {
+    for (long k = 0; k < n; k++) {
+        const double t = t0 + k * h;
+        propagate(p2c, plant, controller);
+        propagate(c2p, controller, plant);
+        check(plant, "fmi2DoStep", plant->do_step(plant->c, t, h, 1));
+        check(controller, "fmi2DoStep", controller->do_step(controller->c, t, h, 1));
+    }
+    return get(plant, vr(&plant->md, "tension"));
+}
+
+/* Serialize the state `s` of `f` into a fresh buffer (the caller frees it). */
+static fmi2Byte *serialize(const Fmu *f, fmi2FMUstate s, size_t *n) {
+    check(f, "fmi2SerializedFMUstateSize", f->state_size(f->c, s, n));
+    fmi2Byte *buf = malloc(*n);
+    if (!buf) die("out of memory");
+    check(f, "fmi2SerializeFMUstate", f->serialize(f->c, s, buf, *n));
+    return buf;
+}
+
+static int mode_lifecycle(int argc, char **argv) {
+    if (argc != 2) die("usage: fmu_host lifecycle PLANT_DIR CONTROLLER_DIR");
+    const double h = 1e-3, stop = 10.0;
+    Fmu plant, controller;
+    fmu_load(&plant, argv[0]);
+    fmu_load(&controller, argv[1]);
+    Links p2c, c2p;
+    links(&p2c, &plant, &controller, PLANT_TO_CONTROLLER, N_P2C);
+    links(&c2p, &controller, &plant, CONTROLLER_TO_PLANT, N_C2P);
+    Fmu *both[2] = {&plant, &controller};
+
+    /* refused instantiations: a wrong GUID, the wrong FMU type (NULL, no instance) */
+    if (plant.instantiate("x", fmi2CoSimulation, "{not-the-guid}", "file:///", &callbacks, 0, 0))
+        die("WebPlant: a wrong GUID was accepted");
+    if (controller.instantiate("x", fmi2ModelExchange, controller.md.guid, "file:///", &callbacks, 0, 0))
+        die("TensionController: fmi2ModelExchange was accepted");
+
+    fmu_instantiate(&plant, "plant");
+    fmu_instantiate(&controller, "controller");
+    /* wrong state: a step before initialization */
+    for (int i = 0; i < 2; i++) expect(both[i], "fmi2DoStep before init", both[i]->do_step(both[i]->c, 0, h, 1), fmi2Error);
+    start_pair(&plant, &controller, &p2c, &c2p, stop);
+
+    /* 500 steps, save the states (and serialize them), 500 more: the reference */
+    steps(&plant, &controller, &p2c, &c2p, 0.0, h, 500);
+    fmi2FMUstate saved[2] = {NULL, NULL};
+    fmi2Byte *bytes[2];
+    size_t size[2];
+    for (int i = 0; i < 2; i++) {
+        check(both[i], "fmi2GetFMUstate", both[i]->get_state(both[i]->c, &saved[i]));
+        bytes[i] = serialize(both[i], saved[i], &size[i]);
+    }
+    const double reference = steps(&plant, &controller, &p2c, &c2p, 0.5, h, 500);
+
+    /* error paths in StepComplete: each refused, the instance unchanged */
+    const fmi2ValueReference bad = 99999, u_u = vr(&plant.md, "u_u");
+    double x = NAN;
+    expect(&plant, "fmi2GetReal(unknown vr)", plant.get_real(plant.c, &bad, 1, &x), fmi2Error);
+    expect(&plant, "fmi2SetReal(NaN)", plant.set_real(plant.c, &u_u, 1, &x), fmi2Error);
+    expect(&plant, "fmi2GetReal(NULL)", plant.get_real(plant.c, &u_u, 1, NULL), fmi2Error);
+    expect(&plant, "fmi2DoStep(wrong time)", plant.do_step(plant.c, 0.25, h, 1), fmi2Error);
+    expect(&plant, "fmi2DoStep(h < 0)", plant.do_step(plant.c, 1.0, -h, 1), fmi2Error);
+    expect(&controller, "fmi2DoStep(past stopTime)", controller.do_step(controller.c, 1.0, 100.0, 1), fmi2Error);
+    expect(&plant, "fmi2SetFMUstate(other FMU's)", plant.set_state(plant.c, saved[1]), fmi2Error);
+    fmi2FMUstate foreign = NULL;
+    expect(&plant, "fmi2DeSerializeFMUstate(other FMU's)",
+           plant.deserialize(plant.c, bytes[1], size[1], &foreign), fmi2Error);
+    bytes[0][size[0] / 2] ^= 0x5a; /* a corrupted buffer */
+    expect(&plant, "fmi2DeSerializeFMUstate(corrupt)", plant.deserialize(plant.c, bytes[0], size[0], &foreign),
+           fmi2Error);
+    bytes[0][size[0] / 2] ^= 0x5a;
+
+    /* back to 0.5 s from the saved states, then from their serialized copies: both replay */
+    for (int i = 0; i < 2; i++) check(both[i], "fmi2SetFMUstate", both[i]->set_state(both[i]->c, saved[i]));
+    if (steps(&plant, &controller, &p2c, &c2p, 0.5, h, 500) != reference) die("the restored state did not replay");
+    fmi2FMUstate restored[2] = {NULL, NULL};
+    for (int i = 0; i < 2; i++) {
+        check(both[i], "fmi2DeSerializeFMUstate", both[i]->deserialize(both[i]->c, bytes[i], size[i], &restored[i]));
+        check(both[i], "fmi2SetFMUstate", both[i]->set_state(both[i]->c, restored[i]));
+    }
+    if (steps(&plant, &controller, &p2c, &c2p, 0.5, h, 500) != reference)
+        die("the deserialized state did not replay");
+    for (int i = 0; i < 2; i++) {
+        check(both[i], "fmi2FreeFMUstate", both[i]->free_state(both[i]->c, &saved[i]));
+        check(both[i], "fmi2FreeFMUstate", both[i]->free_state(both[i]->c, &restored[i]));
+        if (saved[i] || restored[i]) die("fmi2FreeFMUstate left the handle set");
+        free(bytes[i]);
+    }
+
+    /* reset and a second run from the start: the same 1000 steps */
+    for (int i = 0; i < 2; i++) check(both[i], "fmi2Reset", both[i]->reset(both[i]->c));
+    start_pair(&plant, &controller, &p2c, &c2p, stop);
+    if (steps(&plant, &controller, &p2c, &c2p, 0.0, h, 1000) != reference) die("the run after fmi2Reset differs");
+
+    /* terminate; then a step is refused; free */
+    for (int i = 0; i < 2; i++) {
+        check(both[i], "fmi2Terminate", both[i]->terminate(both[i]->c));
+        expect(both[i], "fmi2DoStep after terminate", both[i]->do_step(both[i]->c, 1.0, h, 1), fmi2Error);
+    }
+    fmu_free(&controller);
+    fmu_free(&plant);
+    printf("lifecycle: ok (tension after 1 s: %.17g N)\n", reference);
+    return 0;
+}
+
 /* ---- main: one subcommand per mode ------------------------------------------------------ */
 static const struct {
     const char *name;
     int (*run)(int argc, char **argv); /* the arguments after the mode */
 } modes[] = {
     {"cosim", mode_cosim},
+    {"lifecycle", mode_lifecycle},
 };
 
 int main(int argc, char **argv) {
