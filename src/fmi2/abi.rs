@@ -50,8 +50,11 @@ thread_local! {
 
 static HOOK: Once = Once::new();
 
+/// A panic hook, as `std::panic::take_hook` returns it.
+type PanicHook = Box<dyn Fn(&PanicHookInfo<'_>) + Sync + Send + 'static>;
+
 /// The hook that was installed before ours (within an FMU binary: the runtime's default one).
-static PREVIOUS: OnceLock<Box<dyn Fn(&PanicHookInfo<'_>) + Sync + Send + 'static>> = OnceLock::new();
+static PREVIOUS: OnceLock<PanicHook> = OnceLock::new();
 
 /// Installs, once per process (per copy of the Rust runtime: each FMU binary has its own), a
 /// panic hook that stays silent for panics inside FMU calls (their message goes to the FMU's
