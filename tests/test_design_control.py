@@ -4,7 +4,7 @@ The Rust tool writes its transfer functions (coefficients), frequency responses,
 crossings and poles as JSON; python-control recomputes all of them from the coefficients
 (and from the closed-loop state-space matrices) and must agree to 1e-6 relative. The .ssv
 it writes is read with FMPy's SSP reader (schema-validated) and applied to the controller
-FMU in a coupled start-up, which must give the Case 4 results of MODEL.md §5.
+FMU in a coupled start-up, which must give the Case 4 results of docs/model.md §5.
 """
 
 import json
@@ -195,7 +195,7 @@ def test_written_parameter_file_gives_case_4(design_run, fmus):
     r = simulate(Scenario(case="Case4", controller=overrides), *fmus)
     got = [to_kgf(value_at(r, "plant.tension", t)) for t in REFERENCE_TIMES]
     for t, g, ref in zip(REFERENCE_TIMES, got, REFERENCE_KGF["Case4"]):
-        assert g == pytest.approx(ref, abs=REFERENCE_TOLERANCE_KGF), f"t({t} s) = {g:.4f} kgf, MODEL.md §5: {ref}"
+        assert g == pytest.approx(ref, abs=REFERENCE_TOLERANCE_KGF), f"t({t} s) = {g:.4f} kgf, docs/model.md §5: {ref}"
     # E4: within ≈ ±0.3 N of t_ref most of the time
     dev = np.abs(r["plant.tension"] - 0.5 * 9.80665)
     assert np.mean(dev <= 0.3) > 0.9

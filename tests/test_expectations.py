@@ -1,6 +1,6 @@
-"""MODEL.md §5 expectations E1-E7 with the default parameters, at communication steps of 1 and 2 ms.
+"""docs/model.md §5 expectations E1-E7 with the default parameters, at communication steps of 1 and 2 ms.
 
-Tolerances: the numbers MODEL.md §5 gives (E4 0.3 N, E5 0.3 N / 0.06 N,
+Tolerances: the numbers docs/model.md §5 gives (E4 0.3 N, E5 0.3 N / 0.06 N,
 E6 0.07 N, E7 0.5 %).  Where an expectation says only "≈" (E1-E3) the
 tolerance is the reference table's 0.01 kgf for a tension, and twice that
 for a difference of two tensions (each may be off by 0.01 kgf).
@@ -16,7 +16,7 @@ TOL = from_kgf(0.01)  # N, the reference table's tolerance for a tension
 TOL_DIFF = 2 * TOL  # N, for a difference of two tensions
 STEPS = [1e-3, 2e-3]
 
-# MODEL.md §4 plant values used to state the expectations
+# docs/model.md §4 plant values used to state the expectations
 R_U0, R_CORE, RHO, W, J_FIX = 0.035, 0.0125, 1390.0, 0.01775, 6.783e-4
 
 
@@ -39,7 +39,7 @@ def assert_e4(r, t_ref):
     inside = np.abs(dev) <= 0.3
     assert np.mean(inside) > 0.5
     # The excursions beyond ±0.3 N belong to the overshoot after 2 s and the undershoot after 7 s:
-    # each corner of the speed profile rings the web resonance (≈ 134 rad/s, MODEL.md §4),
+    # each corner of the speed profile rings the web resonance (≈ 134 rad/s, docs/model.md §4),
     # which decays within about 2 s.
     transients = ((t >= 2.0) & (t < 4.0)) | ((t >= 7.0) & (t < 9.0))
     assert np.all(inside[~transients]), t[~inside & ~transients][:5]

@@ -21,7 +21,7 @@ from fmpy.fmi2 import (
 from fmpy.validation import validate_fmu
 
 G0 = 9.80665
-# MODEL.md §4 defaults
+# docs/model.md §4 defaults
 K_U = 0.01 * G0
 C = 3.5e-3 * G0
 B = 5.0e-5 * G0

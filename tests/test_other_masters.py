@@ -6,7 +6,7 @@ Coupling schemes, and the tolerance each one earns:
   harness's connection table) step every FMU and then pass the outputs on
   (Jacobi), after passing the initial outputs during initialization.  Every
   connection then carries the value of the previous communication point: a
-  one-step delay the harness's own scheme (INTERFACE.md order) does not have.
+  one-step delay the harness's own scheme (docs/interface.md order) does not have.
   The harness runs that scheme too (scheme="jacobi"); against it the tension must
   agree to round-off (1e-9 N: libcosim counts time in integer nanoseconds).
 - fmpy.ssp.simulate_ssp is Jacobi as well, but starts every connection at 0.0
@@ -14,7 +14,7 @@ Coupling schemes, and the tolerance each one earns:
   step; the harness reproduces that with zero_start=True, again to round-off.
 
 Against the harness's own scheme the one-step delay (a 7° phase lag at the
-130 rad/s crossover, inside the 50° margin of MODEL.md §3) must not cost more
+130 rad/s crossover, inside the 50° margin of docs/model.md §3) must not cost more
 than E5's figures, the spec's measure of "performs as well as" (0.3 N max,
 0.06 N RMS).  For fmpy.ssp that holds once the start-up kick is gone: the kick
 changes the tension by a fraction of a newton that static friction holds until
@@ -30,7 +30,7 @@ from webtension_cosim.ssp import write_ssp
 
 CASES = ["Case4", "LC"]
 ROUND_OFF = 1e-9  # N, same coupling scheme
-E5_MAX, E5_RMS = 0.3, 0.06  # N, MODEL.md §5 E5
+E5_MAX, E5_RMS = 0.3, 0.06  # N, docs/model.md §5 E5
 
 
 def harness(sim, fmus, case, **coupling):

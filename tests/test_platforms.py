@@ -367,7 +367,7 @@ def test_startup_tension_is_the_papers_on_both_platforms(startup_runs):
     for name, rows in (("linux64", lin), ("win64", win)):
         assert abs(rows[i][0] - 9.9) < 1e-9
         kgf = rows[i][1] / G
-        assert abs(kgf - 0.509) <= 0.01, f"{name}: tension at 9.9 s is {kgf:.4f} kgf, expected 0.509 (MODEL.md §5)"
+        assert abs(kgf - 0.509) <= 0.01, f"{name}: tension at 9.9 s is {kgf:.4f} kgf, expected 0.509 (docs/model.md §5)"
         assert abs(rows[0][1] / G - 0.5) < 1e-6, f"{name}: t(0) = {rows[0][1]} N, expected 0.5 kgf"
 
 

@@ -1,4 +1,4 @@
-"""MODEL.md §5 reference table: tension at 1.9, 4.5, 6.9 and 9.9 s per case, within 0.01 kgf."""
+"""docs/model.md §5 reference table: tension at 1.9, 4.5, 6.9 and 9.9 s per case, within 0.01 kgf."""
 
 import pytest
 

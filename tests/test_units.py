@@ -74,6 +74,6 @@ def test_a_given_initial_tension_is_kept_and_the_load_cell_reading_follows(fmus)
     sv = start_values(Scenario("Case4", plant={"tension_0": "0.6 kgf"}), plant, controller)
     assert sv["plant"]["tension_0"] == 0.6 * 9.80665 == sv["controller"]["tension_meas"]
     derived = start_values(Scenario("Case1", controller={"C_hat": 0.0}), plant, controller)
-    # MODEL.md §5: t(0) = t_ref + (C_su - C_hat) / R_u0 with the plant's declared C_su and R_u0
+    # docs/model.md §5: t(0) = t_ref + (C_su - C_hat) / R_u0 with the plant's declared C_su and R_u0
     expected = 4.903325 + (plant.start("C_su") - 0.0) / plant.start("R_u0")
     assert derived["plant"]["tension_0"] == expected == derived["controller"]["tension_meas"]

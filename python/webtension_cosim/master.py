@@ -11,7 +11,7 @@ given as data::
 Variables are named, never numbered: value references are looked up in each
 FMU's modelDescription.xml.
 
-Coupling scheme ("gauss-seidel", the default, the order of INTERFACE.md): at
+Coupling scheme ("gauss-seidel", the default, the order of docs/interface.md): at
 every communication point the FMUs are visited in an order derived from the
 ModelStructure (an FMU whose outputs do not depend directly on its inputs comes
 before the FMUs it feeds).  For each FMU in that order its outputs are read and

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-TRANSIENT = 2.0  # s: the web resonance rung by a corner of the profile has decayed (MODEL.md §5 E4)
+TRANSIENT = 2.0  # s: the web resonance rung by a corner of the profile has decayed (docs/model.md §5 E4)
 SETTLE_BAND = 0.3  # N: E4's band around t_ref
 SATURATION_TOLERANCE = 1e-9  # relative
 TIME_TOLERANCE = 1e-6  # relative to the step: t_k >= c is t_k >= c - 1e-6 h

@@ -26,7 +26,7 @@ def from_kgf(kgf):
 
 @dataclass(frozen=True)
 class Nominal:
-    """A case value that is the plant's declared start value of ``variable`` (MODEL.md §4).
+    """A case value that is the plant's declared start value of ``variable`` (docs/model.md §4).
 
     The observer cases compensate the nominal friction, "C_hat = C": the plant's own
     default ``C_u`` (and ``b_u``), read from WebPlant's model description.  A plant that
@@ -43,7 +43,7 @@ class Nominal:
 T_REF_KGF = (0.3, 0.5, 0.8)  # the paper's three set points
 T_REF_DEFAULT = from_kgf(0.5)  # 4.903325 N
 
-#: Controller parameter sets of the cases (INTERFACE.md, MODEL.md §5).
+#: Controller parameter sets of the cases (docs/interface.md, docs/model.md §5).
 CASES = {
     "Case1": {"feedback": 1, "inertia_compensation": False, "b_hat": 0.0, "C_hat": 0.0},
     "Case2": {"feedback": 1, "inertia_compensation": False, "b_hat": 0.0, "C_hat": Nominal("C_u")},
@@ -73,7 +73,7 @@ CASE_TITLES = {
 
 LOAD_CELL = 3  # value of the controller's `feedback` for load-cell feedback
 
-#: INTERFACE.md "Coupling and timing": connections by name.
+#: docs/interface.md "Coupling and timing": connections by name.
 PLANT_CONTROLLER = (
     ("plant.omega_u", "controller.omega_u"),
     ("plant.omega_r", "controller.omega_r"),
@@ -104,7 +104,7 @@ RECORD = (
     "controller.J_u_est",
 )
 
-#: The interface every plant must offer (INTERFACE.md: the minimum a third-party roll model provides).
+#: The interface every plant must offer (docs/interface.md: the minimum a third-party roll model provides).
 PLANT_MINIMUM = ("plant.tension", "plant.omega_u", "plant.omega_r", "plant.theta_u", "plant.theta_r")
 
 
@@ -154,7 +154,7 @@ class Scenario:
 
 
 def initial_tension(t_ref: float, C_s: float, C_hat: float, R_u0: float, load_cell: bool) -> float:
-    """MODEL.md §5: the plant's t(0) for the controller's bumpless start.
+    """docs/model.md §5: the plant's t(0) for the controller's bumpless start.
 
     Observer feedback: the unwind is on the verge of slip with the controller's
     u_u(0) = (R_u0 t_ref - C_hat)/K_u, so R_u0 t(0) = K_u u_u(0) + C_s.
@@ -263,7 +263,7 @@ def all_cases(t_ref: float = T_REF_DEFAULT, step_size: float = 1e-3):
     return [Scenario(case=c, t_ref=t_ref, step_size=step_size) for c in CASES]
 
 
-#: MODEL.md §5 reference table (independent nonlinear simulation), tension in kgf at t_ref = 0.5 kgf.
+#: docs/model.md §5 reference table (independent nonlinear simulation), tension in kgf at t_ref = 0.5 kgf.
 REFERENCE_TIMES = (1.9, 4.5, 6.9, 9.9)
 REFERENCE_KGF = {
     "Case1": (0.600, 0.721, 0.814, 0.802),
@@ -272,9 +272,9 @@ REFERENCE_KGF = {
     "Case4": (0.500, 0.524, 0.530, 0.509),
     "LC": (0.500, 0.524, 0.530, 0.509),
 }
-REFERENCE_TOLERANCE_KGF = 0.01  # MODEL.md §5 / the issue: "within 0.01 kgf"
+REFERENCE_TOLERANCE_KGF = 0.01  # docs/model.md §5.4: "within 0.01 kgf"
 
-#: The eccentricity scenario: Case 4 with an eccentric unwind roll (MODEL.md §1, (32)).
+#: The eccentricity scenario: Case 4 with an eccentric unwind roll (docs/model.md §1, (32)).
 #: W_u is the weight of a full 70 mm roll of web (rho * g * pi * w * (R_u0^2 - R_core^2)) plus
 #: an assumed 1 kg hub; e_u = 1 mm.  Values are assumptions of the scenario, not model defaults.
 ECCENTRIC_W_U = 1390.0 * G * 3.141592653589793 * 0.01775 * (0.035**2 - 0.0125**2) + 1.0 * G

@@ -19,7 +19,7 @@ Parameter sets are bound per component (names relative to the component), which
 is what libcosim, ecos and OMSimulator read.  Each case's controller set holds
 the controller parameters of the case, the set point ``tension_ref`` and the
 controller's initial input ``tension_meas`` = t(0); the plant set holds
-``tension_0`` from MODEL.md §5.  With those a master that does not pass values
+``tension_0`` from docs/model.md §5.  With those a master that does not pass values
 between the FMUs during initialization still starts bumpless.
 
 Each .ssd carries, beside the OSP annotation that libcosim reads (a fixed-step algorithm,

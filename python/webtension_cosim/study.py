@@ -6,7 +6,7 @@
 The table has, per case at t_ref = 0.5 kgf: the tension at 1.9, 4.5, 6.9 and
 9.9 s, the maximum and RMS deviation from t_ref over 0-10 s, and the maximum
 difference to the load-cell case.  Tension is shown in kgf, to compare with
-the paper and the MODEL.md §5 reference table; the JSON has SI values too.
+the paper and the docs/model.md §5 reference table; the JSON has SI values too.
 Case 5 (friction identified online, beyond the paper: docs/model.md §6) has no
 independent reference; its own block gives, at 0.3/0.5/0.8 kgf, the estimates at
 7 s and the largest deviation over 5-10 s against Case 4's, and the drift run
@@ -94,7 +94,7 @@ def summary(results, t_ref_kgf=0.5):
 def format_table(rows, step_size):
     head = (
         f"Start-up study, t_ref = {to_kgf(rows[0]['t_ref_N']):.1f} kgf, communication step "
-        f"{step_size * 1e3:g} ms; tension in kgf (MODEL.md §5 reference in brackets)"
+        f"{step_size * 1e3:g} ms; tension in kgf (docs/model.md §5 reference in brackets)"
     )
     cols = "".join(f"  {f't({t:g} s)':13}" for t in REFERENCE_TIMES)
     lines = [head, "", f"{'case':6}{cols}  {'max|dev|':9}{'RMS dev':9}max|t-t_LC|  [kgf]", ""]
