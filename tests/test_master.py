@@ -42,7 +42,7 @@ def test_no_delay_in_the_loop(fmus):
 
 
 def test_bumpless_start_from_initial_outputs(fmus):
-    """The controller's first output is the static equilibrium of docs/model.md §5 (inputs set during initialization)."""
+    """The controller's first output is the static equilibrium of docs/model.md §5.2 (inputs set at initialization)."""
     r = simulate(Scenario(case="LC"), *fmus)
     K_r, R_r0 = 0.0980665, 0.0125
     assert r["controller.u_r"][0] == pytest.approx(R_r0 * r["plant.tension"][0] / K_r, rel=1e-9)
