@@ -98,12 +98,16 @@ def test_omsimulator_annotations(archive, case):
     master = info.find("oms:FixedStepMaster", root.nsmap)
     assert master.get("description") == "oms-ma"
     assert float(master.get("stepSize")) == 0.001
+    # OMSimulator reads a missing relativeTolerance as 0 (passed to fmi2SetupExperiment) and a
+    # missing bufferSize as 0 (a zero-length result buffer it then overruns)
+    assert float(master.get("relativeTolerance")) == 1e-4
     exp = root.find("ssd:DefaultExperiment", root.nsmap)
     assert float(exp.get("startTime")) == 0.0 and float(exp.get("stopTime")) == 10.0
     exp_anns = exp.find("ssd:Annotations", root.nsmap)
     first = _first_annotation(exp_anns)
     assert first.get("type") == "org.openmodelica"
-    assert first.find("oms:Annotations/oms:SimulationInformation", root.nsmap) is not None
+    result = first.find("oms:Annotations/oms:SimulationInformation", root.nsmap)
+    assert result.get("resultFile") and int(result.get("bufferSize")) >= 1
     osp = [a for a in exp_anns if a.get("type") == "com.opensimulationplatform"]
     assert len(osp) == 1
     fixed = osp[0].find("{*}Algorithm/{*}FixedStepAlgorithm")

@@ -181,10 +181,18 @@ def system_xml(case, infos, connected_inputs) -> bytes:
             ET.SubElement(unit, _q("ssc", "BaseUnit"), UNITS[u])
     # OMSimulator: a weakly coupled (co-simulation) system with a fixed-step master
     sys_info = _oms_annotation(ET.SubElement(system, _q("ssd", "Annotations")))
-    ET.SubElement(sys_info, _q("oms", "FixedStepMaster"), {"description": "oms-ma", "stepSize": repr(STEP_SIZE)})
+    # relativeTolerance: without it OMSimulator's API (not its CLI) calls fmi2SetupExperiment with a
+    # defined tolerance of 0
+    ET.SubElement(
+        sys_info,
+        _q("oms", "FixedStepMaster"),
+        {"description": "oms-ma", "stepSize": repr(STEP_SIZE), "relativeTolerance": "0.0001"},
+    )
     exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"), {"startTime": "0.0", "stopTime": "10.0"})
     exp_ann = ET.SubElement(exp, _q("ssd", "Annotations"))
-    _oms_annotation(exp_ann, resultFile=f"{variant_name(case)}_res.mat", loggingInterval="0")
+    # bufferSize: OMSimulator (3.0) reads a missing one as 0, allocates an empty result buffer and
+    # writes past its end (a crash of `OMSimulator WebTensionSystem.ssp`); 1 is its API's default
+    _oms_annotation(exp_ann, resultFile=f"{variant_name(case)}_res.mat", loggingInterval="0", bufferSize="1")
     ann = ET.SubElement(exp_ann, _q("ssc", "Annotation"), {"type": "com.opensimulationplatform"})
     alg = ET.SubElement(ann, _q("osp", "Algorithm"))
     ET.SubElement(alg, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(STEP_SIZE)})

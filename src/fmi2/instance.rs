@@ -321,9 +321,11 @@ impl<M: Model> Instance<M> {
         if !start.is_finite() {
             return self.error(format!("fmi2SetupExperiment: startTime = {start} is not finite"));
         }
+        // Both models integrate with fixed steps and use no tolerance. A defined tolerance of 0 is
+        // accepted: OMSimulator passes toleranceDefined = fmi2True with 0 when a system sets none.
         if let Some(t) = tolerance {
-            if !(t.is_finite() && t > 0.0) {
-                return self.error(format!("fmi2SetupExperiment: tolerance = {t} must be finite and > 0"));
+            if !(t.is_finite() && t >= 0.0) {
+                return self.error(format!("fmi2SetupExperiment: tolerance = {t} must be finite and >= 0"));
             }
         }
         if let Some(s) = stop {

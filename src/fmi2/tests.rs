@@ -307,3 +307,17 @@ fn panics_inside_fmu_calls_never_reach_stderr() {
     assert!(!stderr.contains("x > 1"), "the FMU's panic reached stderr:\n{stderr}");
     assert!(stderr.contains("a panic outside the FMU"), "the previous hook no longer reports panics:\n{stderr}");
 }
+
+#[test]
+fn a_defined_tolerance_of_zero_is_accepted_and_a_negative_or_nan_one_refused() {
+    // OMSimulator's API passes toleranceDefined = fmi2True with 0 when a system sets no tolerance.
+    for (tolerance, status) in [(0.0, OK), (1e-4, OK), (-1e-4, ERROR), (f64::NAN, ERROR), (f64::INFINITY, ERROR)] {
+        let host = Host::new(Phase::Instantiated);
+        // SAFETY: a live toy instance; FMI 2.0 calling sequence.
+        let got = unsafe { abi::setup_experiment::<Toy>(host.c, 1, tolerance, 0.0, 0, 0.0) };
+        assert_eq!(got, status, "tolerance = {tolerance}");
+        if status == ERROR {
+            assert!(my_log().iter().any(|m| m.contains("tolerance") && m.contains("must be finite and >= 0")));
+        }
+    }
+}
