@@ -140,6 +140,20 @@ pub(crate) const TIME_STEP_RTOL: f64 = 1e-6;
 /// Units in the last place of the time that a communication point may differ by.
 pub(crate) const TIME_ULPS: f64 = 4.0;
 
+/// Every output a model computed must be finite and within its declared bounds (issue 14: a
+/// NaN, an infinity or a negative tension must not reach the host with `fmi2OK`).
+fn check_outputs(vars: &[VarDef], values: &Values) -> Result<(), ModelError> {
+    for (d, v) in vars.iter().zip(values.iter()) {
+        if !matches!(d.causality, Causality::Output | Causality::CalculatedParameter) {
+            continue;
+        }
+        if let Value::Real(x) = v {
+            check_bounds(d, *x).map_err(|e| ModelError::error(format!("the model computed an invalid output: {e}")))?;
+        }
+    }
+    Ok(())
+}
+
 /// The distance between `t` and the next larger double.
 fn ulp(t: f64) -> f64 {
     let a = t.abs();
@@ -400,18 +414,23 @@ impl<M: Model> Instance<M> {
             return Ok(());
         }
         let d = &mut self.live;
+        // computed into a copy: outputs that fail their check are never shown (nor end up in a
+        // saved state)
+        let mut values = d.values.clone();
         match d.phase {
             Phase::InitializationMode => {
                 // Outputs during initialization: from a model set up with the current values.
                 let m = M::setup(&d.values, d.start_time)?;
-                m.outputs(&mut d.values, d.start_time)?;
+                m.outputs(&mut values, d.start_time)?;
             }
             _ => {
                 if let Some(m) = d.model.as_ref() {
-                    m.outputs(&mut d.values, d.time)?;
+                    m.outputs(&mut values, d.time)?;
                 }
             }
         }
+        check_outputs(Self::vars(), &values)?;
+        d.values = values;
         d.outputs_stale = false;
         Ok(())
     }
@@ -555,10 +574,13 @@ impl<M: Model> Instance<M> {
             ));
         }
         let end = t + h;
-        if end <= t {
+        // after the instance's time, not only after the host's point (which may be a little
+        // before it, within the tolerance): the time never stands still or goes back
+        if end <= t || end <= now {
             return self.error(format!(
-                "{FUNC}: communicationStepSize = {h} s does not advance the time at t = {t} s \
-                 (below the resolution {:.3e} s of a double there)",
+                "{FUNC}: communicationStepSize = {h} s from t = {t} s does not advance the time of the instance, \
+                 {now} s (below the resolution {:.3e} s of a double there, or within the tolerance of the \
+                 communication point)",
                 ulp(t)
             ));
         }
@@ -715,7 +737,12 @@ impl<M: Model> Instance<M> {
         if !s.time.is_finite() || !s.start_time.is_finite() || s.stop_time.is_some_and(|t| !t.is_finite()) {
             return Err("the state's time is not finite".into());
         }
-        if s.time < s.start_time || s.stop_time.is_some_and(|t| t < s.start_time || s.time > t) {
+        // a step may end a little past stopTime (within the tolerance of `do_step`, at most
+        // TIME_STEP_RTOL of the step, which is no longer than time - start): such a state is
+        // one the FMU reaches, so it is accepted
+        let past_stop =
+            |stop: f64| (2.0 * TIME_STEP_RTOL * (s.time - s.start_time)).max(TIME_ULPS * ulp(stop));
+        if s.time < s.start_time || s.stop_time.is_some_and(|t| t < s.start_time || s.time > t + past_stop(t)) {
             return Err(format!(
                 "the state's time {} s is not within its experiment (start {} s, stop {:?} s)",
                 s.time, s.start_time, s.stop_time

@@ -307,3 +307,57 @@ fn panics_inside_fmu_calls_never_reach_stderr() {
     assert!(!stderr.contains("x > 1"), "the FMU's panic reached stderr:\n{stderr}");
     assert!(stderr.contains("a panic outside the FMU"), "the previous hook no longer reports panics:\n{stderr}");
 }
+
+/// Found by fuzzing (calls_*, docs/fuzzing.md): outputs a model computed were returned with
+/// fmi2OK without a check; an infinite output (y = 2 x with x = 1e308) is now an fmi2Error
+/// naming it, and a later valid input gives valid outputs again.
+#[test]
+fn an_output_that_is_not_finite_is_refused_not_returned_with_ok() {
+    let h = Host::new(Phase::StepComplete);
+    assert_eq!(h.set_x(1e308), OK);
+    let before = my_log().len();
+    let (s, _) = h.get_real(&["y"]);
+    assert_eq!(s, ERROR);
+    let log = my_log()[before..].join("\n");
+    assert!(log.contains("invalid output") && log.contains("\"y\""), "{log}");
+    assert_eq!(h.set_x(0.25), OK);
+    assert_eq!(h.get_real(&["y"]), (OK, vec![0.5]));
+}
+
+/// Found by fuzzing: a communication point a little before the instance's time (within the
+/// tolerance) with a step shorter than the difference was accepted, and the time went back.
+#[test]
+fn a_step_that_does_not_end_after_the_instance_time_is_refused() {
+    let h = Host::new(Phase::StepComplete);
+    assert_eq!(h.do_step(0.0, 1.0), OK);
+    let ulp = f64::from_bits(1f64.to_bits() + 1) - 1.0;
+    let before = my_log().len();
+    // 3 ulp before t = 1 s (within the 4 ulp tolerance), 2 ulp long: it would end before 1 s
+    assert_eq!(h.do_step(1.0 - 3.0 * ulp, 2.0 * ulp), ERROR);
+    assert!(my_log()[before..].iter().any(|m| m.contains("does not advance the time of the instance")));
+    let mut t = 0.0;
+    // SAFETY: a live toy instance and a variable of ours.
+    let s = unsafe { abi::get_real_status::<Toy>(h.c, sys::fmi2StatusKind_fmi2LastSuccessfulTime, &mut t) };
+    assert_eq!((s, t), (OK, 1.0));
+    assert_eq!(h.do_step(1.0 - 3.0 * ulp, 1e-3), OK);
+}
+
+/// Found by fuzzing: a step may end a little past stopTime (within its tolerance), but the
+/// state there was refused by fmi2DeSerializeFMUstate; a state the FMU reaches restores.
+#[test]
+fn a_state_a_little_past_stop_time_that_a_step_reached_restores() {
+    let h = Host::new(Phase::Instantiated);
+    // SAFETY: a live toy instance; FMI 2.0 calling sequence.
+    unsafe {
+        assert_eq!(abi::setup_experiment::<Toy>(h.c, 0, 0.0, 0.0, 1, 1.0), OK);
+        assert_eq!(abi::enter_initialization_mode::<Toy>(h.c), OK);
+        assert_eq!(abi::exit_initialization_mode::<Toy>(h.c), OK);
+    }
+    // 0.5e-6 of the step past stopTime = 1 s: within the tolerance
+    assert_eq!(h.do_step(0.0, 1.0 + 0.5e-6), OK);
+    let bytes = h.serialize();
+    assert_eq!(h.restore(&bytes), OK, "{:?}", my_log());
+    // restored at 1 s + 0.5 us, the instance refuses any further step past stopTime
+    assert_eq!(h.do_step(1.0 + 0.5e-6, 1e-3), ERROR);
+    assert!(my_log().iter().any(|m| m.contains("goes past stopTime")));
+}

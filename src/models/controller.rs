@@ -259,17 +259,21 @@ fn friction_events(a: FrictionEstimate, b: &FrictionEstimate, t: f64, events: &m
     }
 }
 
-/// Held outputs of a restored state must be outputs the controller could have produced.
+/// Held outputs of a restored state must be outputs the controller could have produced: finite,
+/// and within the bounds that hold for any input and any retuning. The voltages are held from a
+/// sample that may have used a larger (since lowered, tunable) `u_max`, and a roll that turned
+/// backwards (`theta_u < 0`) gives radii and inertias above the full roll's, so those have no
+/// upper bound here.
 fn check_held(p: &ControllerParams, o: &ControllerOutputs) -> Result<(), String> {
     let radius = p.radius_estimator();
     let checks = [
-        ("u_u", o.u_u, -p.u_max, p.u_max),
-        ("u_r", o.u_r, -p.u_max, p.u_max),
+        ("u_u", o.u_u, f64::NEG_INFINITY, f64::INFINITY),
+        ("u_r", o.u_r, f64::NEG_INFINITY, f64::INFINITY),
         ("tension_est", o.tension_est, f64::NEG_INFINITY, f64::INFINITY),
-        ("R_u_est", o.R_u_est, p.R_core, p.R_u0),
+        ("R_u_est", o.R_u_est, p.R_core, f64::INFINITY),
         ("R_r_est", o.R_r_est, p.R_r0.min(p.R_core), f64::INFINITY),
         ("v_ref", o.v_ref, 0.0, f64::INFINITY),
-        ("J_u_est", o.J_u_est, radius.min_inertia(), radius.max_inertia()),
+        ("J_u_est", o.J_u_est, radius.min_inertia(), f64::INFINITY),
     ];
     for (name, x, lo, hi) in checks {
         if !x.is_finite() || x < lo || x > hi {
@@ -339,7 +343,7 @@ mod tests {
         bad.ctrl.z = f64::NAN;
         refused(0.01, values.clone(), bad, "z = NaN");
         let mut bad = st.clone();
-        bad.held.R_u_est = 1.0;
+        bad.held.R_u_est = 0.001; // inside the core
         refused(0.0105, values.clone(), TensionControllerState { next_k: 11, ..bad }, "R_u_est");
         // a tampered parameter among the variables: NaN is refused by its bound check
         let mut v = values;
@@ -397,5 +401,37 @@ mod tests {
         no.ctrl.friction = None;
         let buf = craft_state::<TensionController>(Phase::StepComplete, 3.0, 0.0, values, Some(no));
         assert_eq!(host.restore(&buf), ERROR);
+    }
+
+    /// Found by fuzzing (calls_controller, docs/fuzzing.md): held outputs the controller
+    /// reaches were refused on restore: radius and inertia estimates above the full roll's
+    /// after the unwind roll turned backwards (theta_u < 0), and voltages above a u_max that
+    /// was lowered (it is tunable) after the sample that produced them.
+    #[test]
+    fn held_outputs_after_a_backward_turn_or_a_lowered_u_max_restore() {
+        let host = TestHost::<TensionController>::initialized();
+        assert_eq!(host.set_real(&["theta_u"], &[-1e3]), OK);
+        for k in 0..10 {
+            assert_eq!(host.do_step(k as f64 * 1e-3, 1e-3), OK);
+        }
+        // between samples: the outputs shown are the held ones
+        assert_eq!(host.do_step(0.01, 0.5e-3), OK);
+        let (s, y) = host.get_real(&["R_u_est", "J_u_est", "u_u"]);
+        assert_eq!(s, OK);
+        let p = ControllerParams::default();
+        assert!(y[0] > p.R_u0 && y[1] > p.radius_estimator().max_inertia(), "{y:?}");
+        let bytes = host.serialize();
+        assert_eq!(host.restore(&bytes), OK, "{:?}", my_log());
+        // lower u_max below the held voltage
+        let lower = y[2].abs() / 2.0;
+        assert!(lower > 0.0, "a voltage is held: {y:?}");
+        assert_eq!(host.set_real(&["u_max"], &[lower]), OK, "{:?}", my_log());
+        let (s, u) = host.get_real(&["u_u"]);
+        assert_eq!((s, u[0]), (OK, y[2]), "the held voltage is still shown");
+        let bytes = host.serialize();
+        assert_eq!(host.restore(&bytes), OK, "{:?}", my_log());
+        let other = TestHost::<TensionController>::initialized();
+        assert_eq!(other.restore(&bytes), OK);
+        assert_eq!(other.get_real(&["u_u"]), (OK, vec![y[2]]));
     }
 }
