@@ -12,7 +12,23 @@ use webtension::fmi2::VarType;
 use webtension::models::controller::TensionController;
 use webtension::models::plant::WebPlant;
 
+/// The FMUs' log lines (through fmi-sys's C logger shim) on stderr, shown with a failure.
+struct Stderr;
+impl log::Log for Stderr {
+    fn enabled(&self, m: &log::Metadata) -> bool {
+        m.level() <= log::Level::Warn
+    }
+    fn log(&self, r: &log::Record) {
+        if self.enabled(r.metadata()) {
+            eprintln!("{}", r.args());
+        }
+    }
+    fn flush(&self) {}
+}
+
 fn replay(target: &str, input: &[u8]) {
+    let _ = log::set_logger(&Stderr);
+    log::set_max_level(log::LevelFilter::Warn);
     match target {
         "deserialize_state" => {
             let (sel, rest) = input.split_first().expect("a selector byte");
@@ -45,7 +61,12 @@ fn seed_corpus_replays_clean() {
             } else {
                 harness::decode_ops::<TensionController>(input)
             };
-            assert_eq!(harness::encode_ops(&ops), *input, "{target}/{name} decodes to what it was made from");
+            let again = if *target == "calls_plant" {
+                harness::encode_ops::<WebPlant>(&ops)
+            } else {
+                harness::encode_ops::<TensionController>(&ops)
+            };
+            assert_eq!(again, *input, "{target}/{name} decodes to what it was made from");
         }
     }
     if let Some(dir) = std::env::var_os("WEBTENSION_FUZZ_SEEDS") {
@@ -88,7 +109,7 @@ fn calls_controller_backward_turn_and_lowered_u_max_round_trip() {
         Op::Set { ty: VarType::Real, vrs: vec![u_max], values: vec![0.01] },
         Op::SaveState,
     ];
-    replay("calls_controller", &harness::encode_ops(&ops));
+    replay("calls_controller", &harness::encode_ops::<TensionController>(&ops));
 }
 
 /// calls_*: an input that makes an output infinite (a plant driven by 1e300 V, a controller
@@ -106,7 +127,7 @@ fn calls_with_huge_inputs_never_return_infinite_outputs_with_ok() {
         Op::SaveState,
         Op::Reset,
     ];
-    replay("calls_plant", &harness::encode_ops(&plant));
+    replay("calls_plant", &harness::encode_ops::<WebPlant>(&plant));
     let theta_u = harness::vr_of::<TensionController>("theta_u");
     let ctrl = vec![
         Op::Setup { tolerance: None, start: 0.0, stop: None },
@@ -117,7 +138,7 @@ fn calls_with_huge_inputs_never_return_infinite_outputs_with_ok() {
         Op::DoStep { at: At::Now, h: 1e-3 },
         Op::SaveState,
     ];
-    replay("calls_controller", &harness::encode_ops(&ctrl));
+    replay("calls_controller", &harness::encode_ops::<TensionController>(&ctrl));
 }
 
 /// calls_*: a step starting 3 ulp before the instance's time and 2 ulp long was accepted and
@@ -136,7 +157,6 @@ fn calls_with_steps_at_the_edges_of_the_time_tolerance() {
         Op::DoStep { at: At::NowPlus(-3.0 * ulp), h: 2.0 * ulp },
         Op::SaveState,
     ];
-    let bytes = harness::encode_ops(&ops);
-    replay("calls_plant", &bytes);
-    replay("calls_controller", &bytes);
+    replay("calls_plant", &harness::encode_ops::<WebPlant>(&ops));
+    replay("calls_controller", &harness::encode_ops::<TensionController>(&ops));
 }

@@ -729,6 +729,24 @@ fn vr<M: Model>(u: &mut Unstructured) -> arbitrary::Result<u32> {
     })
 }
 
+/// The bytes [`vr`] reads back as `r`.
+fn put_vr<M: Model>(out: &mut Vec<u8>, r: u32) {
+    let n = M::variables().len() as u32;
+    assert!(n < 252, "a table of fewer than 252 variables");
+    // the smallest tag at or above n with the wanted remainder mod 4
+    let tag = |rem: u32| (n..256).find(|t| t % 4 == rem).expect("a tag") as u8;
+    if r < n {
+        out.push(r as u8);
+    } else if r == n {
+        out.push(tag(0));
+    } else if r == u32::MAX {
+        out.push(tag(1));
+    } else {
+        out.push(tag(2));
+        out.extend(r.to_le_bytes());
+    }
+}
+
 fn vr_count(u: &mut Unstructured) -> arbitrary::Result<usize> {
     let t = byte(u)?;
     Ok(if t == 255 { HUGE_NVR } else { t as usize % 6 })
@@ -822,7 +840,7 @@ impl Op {
     }
 
     /// The bytes [`Op::decode`] reads back as this operation (for the seed corpus).
-    pub fn encode(&self, out: &mut Vec<u8>) {
+    pub fn encode<M: Model>(&self, out: &mut Vec<u8>) {
         match self {
             Op::Setup { tolerance, start, stop } => {
                 out.extend([0, tolerance.is_some() as u8 | (stop.is_some() as u8) << 1]);
@@ -842,15 +860,16 @@ impl Op {
                 assert!(vrs.len() < 6 && vrs.len() == values.len(), "encodable sets have at most 5 values");
                 out.extend([5, type_tag(*ty), vrs.len() as u8]);
                 for (r, x) in vrs.iter().zip(values) {
-                    assert!(*r < 256, "encodable value references are below 256");
-                    out.push(*r as u8);
+                    put_vr::<M>(out, *r);
                     put_float(out, *x);
                 }
             }
             Op::Get { ty, vrs } => {
                 assert!(vrs.len() < 6, "encodable gets have at most 5 value references");
                 out.extend([6, type_tag(*ty), vrs.len() as u8]);
-                out.extend(vrs.iter().map(|&r| r as u8));
+                for r in vrs {
+                    put_vr::<M>(out, *r);
+                }
             }
             Op::NullArrays { n } => out.extend([7, *n as u8]),
             Op::DoStep { at, h } => {
@@ -904,10 +923,10 @@ pub fn decode_ops<M: Model>(data: &[u8]) -> Vec<Op> {
 }
 
 /// The bytes of a call sequence.
-pub fn encode_ops(ops: &[Op]) -> Vec<u8> {
+pub fn encode_ops<M: Model>(ops: &[Op]) -> Vec<u8> {
     let mut out = Vec::new();
     for op in ops {
-        op.encode(&mut out);
+        op.encode::<M>(&mut out);
     }
     out
 }
@@ -1047,7 +1066,7 @@ fn sequences<M: Model>(input: &str, output: &str, param: &str) -> Vec<(String, V
         Op::Set { ty: VarType::Real, vrs: vec![p], values: vec![f64::NAN] },
         Op::Set { ty: VarType::Integer, vrs: vec![i, 9999], values: vec![1.0, 2.0] },
         Op::Set { ty: VarType::String, vrs: vec![0], values: vec![1.0] },
-        Op::Get { ty: VarType::Boolean, vrs: vec![u32::MAX as u8 as u32] },
+        Op::Get { ty: VarType::Boolean, vrs: vec![u32::MAX, 7] },
         Op::NullArrays { n: 3 },
         Op::ExitInit,
         Op::Status { kind: 0 },
@@ -1076,7 +1095,11 @@ fn sequences<M: Model>(input: &str, output: &str, param: &str) -> Vec<(String, V
         Op::Restore { slot: 0, edits: vec![(17, 0xff)], reframe: false },
         Op::DoStep { at: At::Now, h: 1e-3 },
     ];
-    vec![("run".into(), encode_ops(&run)), ("bad_calls".into(), encode_ops(&bad)), ("edited_state".into(), encode_ops(&edited))]
+    vec![
+        ("run".into(), encode_ops::<M>(&run)),
+        ("bad_calls".into(), encode_ops::<M>(&bad)),
+        ("edited_state".into(), encode_ops::<M>(&edited)),
+    ]
 }
 
 /// The seed corpus: `(target, name, input)`. Generated, not committed: `scripts/fuzz` writes

@@ -374,7 +374,9 @@ impl Controller {
         for pi in [&mut self.tension_pi, &mut self.speed_pi] {
             pi.integral = pi.integral.clamp(-n.u_max, n.u_max);
         }
+        // both remembered voltages, as the restored-state check wants them within the new limit
         self.u_u_prev = self.u_u_prev.clamp(-n.u_max, n.u_max);
+        self.u_r_prev = self.u_r_prev.clamp(-n.u_max, n.u_max);
         let e_obs = last.omega_u - before.observer.omega_hat;
         self.observer.z += (o.K_po - n.K_po) * e_obs;
         self.observer.x_f = last.omega_u - (last.omega_u - before.observer.x_f) * n.T_f / o.T_f;
