@@ -148,7 +148,12 @@ impl<M: Model> Host<M> {
             abi::instantiate::<M>(name.as_ptr(), sys::fmi2Type_fmi2CoSimulation, guid, std::ptr::null(), cb, 0, 1)
         };
         self.charge("fmi2Instantiate", t0);
-        assert_eq!(c.is_null(), !right_guid, "fmi2Instantiate with the {} GUID", if right_guid { "right" } else { "wrong" });
+        assert_eq!(
+            c.is_null(),
+            !right_guid,
+            "fmi2Instantiate with the {} GUID",
+            if right_guid { "right" } else { "wrong" }
+        );
         if !c.is_null() {
             self.c = c;
         }
@@ -181,7 +186,8 @@ impl<M: Model> Host<M> {
     fn get_reals(&mut self, vrs: &[u32]) -> (sys::fmi2Status, Vec<f64>) {
         let mut out = vec![f64::NAN; vrs.len()];
         // SAFETY: arrays of `vrs.len()` elements.
-        let s = self.call("fmi2GetReal", |c| unsafe { abi::get_real::<M>(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) });
+        let s =
+            self.call("fmi2GetReal", |c| unsafe { abi::get_real::<M>(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) });
         if s == OK {
             let bounds = real_bounds::<M>();
             for (&vr, &x) in vrs.iter().zip(&out) {
@@ -236,7 +242,8 @@ impl<M: Model> Host<M> {
     fn serialize(&mut self, st: sys::fmi2FMUstate) -> Option<Vec<u8>> {
         let mut n = 0usize;
         // SAFETY: a live instance and a size variable of ours.
-        let s = self.call("fmi2SerializedFMUstateSize", |c| unsafe { abi::serialized_fmu_state_size::<M>(c, st, &mut n) });
+        let s =
+            self.call("fmi2SerializedFMUstateSize", |c| unsafe { abi::serialized_fmu_state_size::<M>(c, st, &mut n) });
         if s != OK {
             return None;
         }
@@ -287,9 +294,9 @@ impl<M: Model> Host<M> {
         assert_eq!(s, OK, "fmi2SetFMUstate of a state that fmi2DeSerializeFMUstate accepted");
         self.all_reals();
         if let Some(again) = self.serialize(st) {
-            let mut st2 = self.deserialize(&again).unwrap_or_else(|s| {
-                panic!("a state that was accepted, serialized again, is refused (status {s})")
-            });
+            let mut st2 = self
+                .deserialize(&again)
+                .unwrap_or_else(|s| panic!("a state that was accepted, serialized again, is refused (status {s})"));
             assert_eq!(self.free_state(&mut st2), OK);
         }
         assert_eq!(self.free_state(&mut st), OK);
@@ -752,7 +759,8 @@ fn vr_count(u: &mut Unstructured) -> arbitrary::Result<usize> {
     Ok(if t == 255 { HUGE_NVR } else { t as usize % 6 })
 }
 
-const CATEGORIES: [&str; 7] = ["logEvents", "logStatusWarning", "logStatusError", "logStatusFatal", "logAll", "", "%s%n%s"];
+const CATEGORIES: [&str; 7] =
+    ["logEvents", "logStatusWarning", "logStatusError", "logStatusFatal", "logAll", "", "%s%n%s"];
 
 impl Op {
     /// The next operation decoded from `u`.

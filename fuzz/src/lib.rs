@@ -17,13 +17,18 @@ pub fn thread_cpu_time() -> Duration {
     Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
 }
 
-/// The limits of the fuzz targets: no call may take more than 0.5 s of CPU time (issue 14);
-/// an input stops after 0.25 s in all, so with libFuzzer's `-timeout=1` only a hang is a
-/// timeout.
+/// How much slower the fuzz targets run than the shipped FMUs: AddressSanitizer, debug
+/// assertions and coverage instrumentation. Measured on the slowest accepted call (a WebPlant
+/// step at the 2e6 sub-step cap): about 0.15 s in the release build, 0.55 s here.
+pub const INSTRUMENTATION_SLOWDOWN: u32 = 3;
+
+/// The limits of the fuzz targets: no call may take more than 0.5 s of CPU time of the shipped
+/// build (issue 14), that is [`INSTRUMENTATION_SLOWDOWN`] times 0.5 s here; an input stops
+/// after 0.2 s in all, so with libFuzzer's `-timeout=3` (scripts/fuzz) only a hang is a timeout.
 pub const LIMITS: harness::Limits = harness::Limits {
     clock: Some(thread_cpu_time),
-    call_limit: Duration::from_millis(500),
-    input_budget: Duration::from_millis(250),
+    call_limit: Duration::from_millis(500 * INSTRUMENTATION_SLOWDOWN as u64),
+    input_budget: Duration::from_millis(200),
 };
 
 /// The `deserialize_state` target: bit 0 of the first byte picks the model, the rest is the

@@ -740,8 +740,7 @@ impl<M: Model> Instance<M> {
         // a step may end a little past stopTime (within the tolerance of `do_step`, at most
         // TIME_STEP_RTOL of the step, which is no longer than time - start): such a state is
         // one the FMU reaches, so it is accepted
-        let past_stop =
-            |stop: f64| (2.0 * TIME_STEP_RTOL * (s.time - s.start_time)).max(TIME_ULPS * ulp(stop));
+        let past_stop = |stop: f64| (2.0 * TIME_STEP_RTOL * (s.time - s.start_time)).max(TIME_ULPS * ulp(stop));
         if s.time < s.start_time || s.stop_time.is_some_and(|t| t < s.start_time || s.time > t + past_stop(t)) {
             return Err(format!(
                 "the state's time {} s is not within its experiment (start {} s, stop {:?} s)",
