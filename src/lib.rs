@@ -10,6 +10,8 @@
 //! * [`sim`]: the two coupled directly in plain Rust, as the FMUs are coupled.
 //! * `design` and `package` (feature `tools`, on by default): the Section IV design tool and
 //!   the FMU packager, used by the `webtension` command; never part of an FMU binary.
+//! * `master` (feature `tools`): the co-simulation master of `webtension run` and
+//!   `webtension sweep` (any FMI 2.0 CS FMUs, an SSP 1.0 system structure).
 //!
 //! The physics and the controller are plain Rust. The paper's Case 4 start-up at 0.5 kgf, the
 //! controller sampled every 1 ms, without any FMI:
@@ -36,6 +38,8 @@ pub mod control;
 #[allow(missing_docs)] // report structs: their fields are described in the design report
 pub mod design;
 pub mod fmi2;
+#[cfg(feature = "tools")]
+pub mod master;
 pub mod models;
 pub mod numerics;
 #[cfg(feature = "tools")]

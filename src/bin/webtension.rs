@@ -43,6 +43,10 @@ enum Cmd {
     Xml { model: String },
     /// Frequency-domain design of the tension and speed loops and the observer.
     Design(webtension::design::cli::DesignArgs),
+    /// Run a system of FMI 2.0 Co-Simulation FMUs (an SSP, or --fmu/--connect) once.
+    Run(webtension::master::cli::RunArgs),
+    /// A batch study (docs/studies.md) in parallel, resumable: the result table of webtension-cosim sweep.
+    Sweep(webtension::master::sweep::SweepArgs),
 }
 
 /// The build date: `--date`, else `SOURCE_DATE_EPOCH` (reproducible-builds.org), else now.
@@ -61,6 +65,21 @@ fn source_date(date: Option<i64>) -> Result<i64, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // the master's commands: a refused input or a failed run is exit code 2, its message on stderr
+    let master = match &cli.cmd {
+        Cmd::Run(args) => Some(("run", webtension::master::cli::run(args))),
+        Cmd::Sweep(args) => Some(("sweep", webtension::master::sweep::main(args))),
+        _ => None,
+    };
+    if let Some((name, r)) = master {
+        return match r {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("webtension {name}: {e}");
+                ExitCode::from(2)
+            }
+        };
+    }
     let r = match cli.cmd {
         Cmd::Package { model, linux64, win64, out, date } => source_date(date).and_then(|date| {
             use webtension::package::Platform;
@@ -74,6 +93,7 @@ fn main() -> ExitCode {
         }),
         Cmd::Xml { model } => webtension::package::model_description_of(&model).map(|x| print!("{x}")),
         Cmd::Design(args) => webtension::design::cli::run(&args),
+        Cmd::Run(_) | Cmd::Sweep(_) => unreachable!("handled above"),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

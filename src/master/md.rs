@@ -1,0 +1,208 @@
+//! What the master needs from an FMU's `modelDescription.xml`: variables (with unit, min,
+//! max, start), the unit definitions, and the output dependencies of the ModelStructure.
+//!
+//! The `fmi` crate loads and calls the FMU; its schema has no units, bounds or raw
+//! dependency lists, so the master reads the same file once more, here.
+
+use super::units::{Dims, Unit};
+use std::collections::BTreeMap;
+
+/// The type of a scalar variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    /// fmi2Real.
+    Real,
+    /// fmi2Integer.
+    Integer,
+    /// fmi2Boolean.
+    Boolean,
+    /// fmi2String.
+    String,
+    /// An enumeration (an fmi2Integer).
+    Enumeration,
+}
+
+impl VarType {
+    /// The FMI element name.
+    pub fn name(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+            VarType::Enumeration => "Enumeration",
+        }
+    }
+}
+
+/// One `ScalarVariable`.
+#[derive(Clone, Debug)]
+pub struct Variable {
+    /// Its name.
+    pub name: String,
+    /// Its value reference.
+    pub vr: u32,
+    /// `causality` (default "local").
+    pub causality: String,
+    /// `variability` (default "continuous").
+    pub variability: String,
+    /// Its type.
+    pub ty: VarType,
+    /// The declared unit's name, if any (Real only).
+    pub unit: Option<String>,
+    /// `start`, as written.
+    pub start: Option<String>,
+    /// `min`, `max` (Real, Integer).
+    pub min: Option<f64>,
+    /// See `min`.
+    pub max: Option<f64>,
+}
+
+/// The parts of a model description the master uses.
+#[derive(Clone, Debug)]
+pub struct ModelDescription {
+    /// `modelName`.
+    pub model_name: String,
+    /// `guid`.
+    pub guid: String,
+    /// `fmiVersion`.
+    pub fmi_version: String,
+    /// Whether it has a `<CoSimulation>` element.
+    pub co_simulation: bool,
+    /// `canGetAndSetFMUstate` of `<CoSimulation>`.
+    pub can_get_and_set_state: bool,
+    /// Every variable, in the order of `<ModelVariables>`.
+    pub variables: Vec<Variable>,
+    /// `<UnitDefinitions>` by name.
+    pub units: BTreeMap<String, Unit>,
+    /// For each output (by name): the inputs it depends on directly (ModelStructure/Outputs;
+    /// no `dependencies` attribute: every input).
+    pub feedthrough: Vec<(String, Vec<String>)>,
+}
+
+fn attr_f64(n: roxmltree::Node, name: &str) -> Result<Option<f64>, String> {
+    match n.attribute(name) {
+        None => Ok(None),
+        Some(s) => s.trim().parse().map(Some).map_err(|_| format!("attribute {name}={s:?} is not a number")),
+    }
+}
+
+fn child<'a, 'i>(parent: roxmltree::Node<'a, 'i>, name: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    parent.children().find(|c| c.has_tag_name(name))
+}
+
+impl ModelDescription {
+    /// Parses the text of a `modelDescription.xml`.
+    pub fn parse(xml: &str) -> Result<Self, String> {
+        let doc = roxmltree::Document::parse(xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
+        let root = doc.root_element();
+        if root.tag_name().name() != "fmiModelDescription" {
+            return Err("modelDescription.xml: the root is not fmiModelDescription".into());
+        }
+        let cs = child(root, "CoSimulation");
+        let mut units = BTreeMap::new();
+        if let Some(ud) = child(root, "UnitDefinitions") {
+            for u in ud.children().filter(|c| c.has_tag_name("Unit")) {
+                let name = u.attribute("name").unwrap_or_default().to_string();
+                let mut dims: Dims = [0; 8];
+                let (mut factor, mut offset) = (1.0, 0.0);
+                if let Some(b) = child(u, "BaseUnit") {
+                    for (i, base) in super::units::BASE.iter().enumerate() {
+                        if let Some(e) = b.attribute(*base) {
+                            dims[i] = e.trim().parse().map_err(|_| format!("unit {name}: {base}={e:?}"))?;
+                        }
+                    }
+                    factor = attr_f64(b, "factor")?.unwrap_or(1.0);
+                    offset = attr_f64(b, "offset")?.unwrap_or(0.0);
+                }
+                units.insert(name.clone(), Unit { name, factor, offset, dims });
+            }
+        }
+        let mut variables = Vec::new();
+        let mv = child(root, "ModelVariables").ok_or("modelDescription.xml: no ModelVariables")?;
+        for sv in mv.children().filter(|c| c.has_tag_name("ScalarVariable")) {
+            let name = sv.attribute("name").ok_or("a ScalarVariable without a name")?.to_string();
+            let vr = sv
+                .attribute("valueReference")
+                .and_then(|s| s.trim().parse().ok())
+                .ok_or_else(|| format!("variable {name}: no valid valueReference"))?;
+            let el =
+                sv.children().find(|c| c.is_element()).ok_or_else(|| format!("variable {name}: no type element"))?;
+            let ty = match el.tag_name().name() {
+                "Real" => VarType::Real,
+                "Integer" => VarType::Integer,
+                "Boolean" => VarType::Boolean,
+                "String" => VarType::String,
+                "Enumeration" => VarType::Enumeration,
+                t => return Err(format!("variable {name}: unknown type {t}")),
+            };
+            variables.push(Variable {
+                causality: sv.attribute("causality").unwrap_or("local").to_string(),
+                variability: sv.attribute("variability").unwrap_or("continuous").to_string(),
+                unit: el.attribute("unit").map(str::to_string),
+                start: el.attribute("start").map(str::to_string),
+                min: attr_f64(el, "min").map_err(|e| format!("variable {name}: {e}"))?,
+                max: attr_f64(el, "max").map_err(|e| format!("variable {name}: {e}"))?,
+                name,
+                vr,
+                ty,
+            });
+        }
+        let inputs: Vec<&Variable> = variables.iter().filter(|v| v.causality == "input").collect();
+        let mut feedthrough = Vec::new();
+        if let Some(outs) = child(root, "ModelStructure").and_then(|ms| child(ms, "Outputs")) {
+            for u in outs.children().filter(|c| c.has_tag_name("Unknown")) {
+                let index: usize = u
+                    .attribute("index")
+                    .and_then(|s| s.trim().parse().ok())
+                    .filter(|i| *i >= 1 && *i <= variables.len())
+                    .ok_or("ModelStructure/Outputs: an Unknown with an invalid index")?;
+                let out = variables[index - 1].name.clone();
+                let deps = match u.attribute("dependencies") {
+                    None => inputs.iter().map(|v| v.name.clone()).collect(),
+                    Some(list) => {
+                        let mut d = Vec::new();
+                        for tok in list.split_whitespace() {
+                            let i: usize = tok.parse().map_err(|_| format!("output {out}: dependency {tok:?}"))?;
+                            let v = variables
+                                .get(i.wrapping_sub(1))
+                                .ok_or_else(|| format!("output {out}: dependency {i}"))?;
+                            if v.causality == "input" {
+                                d.push(v.name.clone());
+                            }
+                        }
+                        d
+                    }
+                };
+                feedthrough.push((out, deps));
+            }
+        }
+        Ok(ModelDescription {
+            model_name: root.attribute("modelName").unwrap_or_default().to_string(),
+            guid: root.attribute("guid").unwrap_or_default().to_string(),
+            fmi_version: root.attribute("fmiVersion").unwrap_or_default().to_string(),
+            co_simulation: cs.is_some(),
+            can_get_and_set_state: cs.and_then(|c| c.attribute("canGetAndSetFMUstate")) == Some("true"),
+            variables,
+            units,
+            feedthrough,
+        })
+    }
+
+    /// The variable `name`.
+    pub fn variable(&self, name: &str) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// The declared unit of a Real variable: its `<UnitDefinitions>` entry, else the row of
+    /// units.toml with that name, else a unit of unknown dimension (None).
+    pub fn declared_unit(&self, v: &Variable) -> Option<Unit> {
+        let name = v.unit.as_ref()?;
+        self.units.get(name).cloned().or_else(|| super::units::table().get(name).cloned())
+    }
+
+    /// Whether some output depends directly on the input `input`.
+    pub fn feeds_through(&self, input: &str) -> bool {
+        self.feedthrough.iter().any(|(_, deps)| deps.iter().any(|d| d == input))
+    }
+}

@@ -1,0 +1,592 @@
+//! The coupled system: FMI 2.0 Co-Simulation FMUs loaded through the `fmi` crate, connected
+//! output to input, stepped with a fixed communication step in the Gauss-Seidel order that
+//! `webtension_cosim.master` (the FMPy harness) derives from the ModelStructure.
+//!
+//! Order: an FMU whose outputs depend directly on an input (ModelStructure/Outputs) must come
+//! after the FMU that feeds that input; the order is the topological one of these edges, FMUs
+//! without a pending edge taken first-in first-out in the system's order, successors in name
+//! order (exactly master.py's `_evaluation_order`). A loop of such edges is an algebraic loop
+//! and is refused, naming its connections.
+//!
+//! A communication point: for each FMU in order, one `fmi2GetReal` of every output it passes
+//! on or records, then for each FMU it feeds one `fmi2SetReal` of those inputs; then every FMU
+//! takes its step (`fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = false)`), in order.
+//! Value references are resolved and buffers allocated once, before the first step.
+
+use super::md::{ModelDescription, VarType, Variable};
+use super::units::Unit;
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::traits::FmiImport;
+use std::collections::BTreeSet;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// A failure of the master or of an FMI call, as a message for a person.
+pub type Error = String;
+
+/// One FMU of the system: its model description and, once instantiated, its instance.
+pub struct Component {
+    /// Instance name.
+    pub name: String,
+    /// The FMU file.
+    pub path: PathBuf,
+    /// Its model description.
+    pub md: ModelDescription,
+    /// Outputs taken as free of every input (`--assume-no-feedthrough`).
+    pub no_feedthrough: bool,
+    // (instance before import: dropped first)
+    instance: Option<InstanceCS>,
+    import: Option<Fmi2Import>,
+    initialized: bool,
+}
+
+impl Component {
+    /// Reads the FMU's model description (nothing is loaded yet).
+    pub fn open(name: &str, path: &Path) -> Result<Self, Error> {
+        let f = std::fs::File::open(path).map_err(|e| format!("{name}: {}: {e}", path.display()))?;
+        let mut zip =
+            zip::ZipArchive::new(f).map_err(|e| format!("{name}: {}: not an FMU (zip): {e}", path.display()))?;
+        let mut xml = String::new();
+        zip.by_name("modelDescription.xml")
+            .map_err(|_| format!("{name}: {} has no modelDescription.xml", path.display()))?
+            .read_to_string(&mut xml)
+            .map_err(|e| format!("{name}: {}: {e}", path.display()))?;
+        let md = ModelDescription::parse(&xml).map_err(|e| format!("{name}: {}: {e}", path.display()))?;
+        if md.fmi_version != "2.0" {
+            return Err(format!("{name}: {}: FMI {}, need 2.0", path.display(), md.fmi_version));
+        }
+        if !md.co_simulation {
+            return Err(format!("{name}: {} is not a Co-Simulation FMU", path.display()));
+        }
+        Ok(Component {
+            name: name.into(),
+            path: path.into(),
+            md,
+            no_feedthrough: false,
+            instance: None,
+            import: None,
+            initialized: false,
+        })
+    }
+
+    /// The variable `var`, or an error naming the FMU.
+    pub fn variable(&self, var: &str) -> Result<&Variable, Error> {
+        self.md.variable(var).ok_or_else(|| format!("{} ({}) has no variable '{var}'", self.name, self.md.model_name))
+    }
+
+    fn feeds_through(&self, input: &str) -> bool {
+        !self.no_feedthrough && self.md.feeds_through(input)
+    }
+
+    fn instantiate(&mut self) -> Result<(), Error> {
+        if self.import.is_none() {
+            let imp: Fmi2Import = fmi::import::from_path(&self.path)
+                .map_err(|e| format!("{}: cannot import {}: {e}", self.name, self.path.display()))?;
+            self.import = Some(imp);
+        }
+        let imp = self.import.as_ref().expect("imported above");
+        let _ = imp.model_description();
+        let inst = imp.instantiate_cs(&self.name, false, false).map_err(|e| {
+            format!("fmi2Instantiate of {} failed: {e}{}", self.name, super::log::last_message(&self.name))
+        })?;
+        self.instance = Some(inst);
+        self.initialized = false;
+        Ok(())
+    }
+
+    fn inst(&mut self) -> &mut InstanceCS {
+        self.instance.as_mut().expect("instantiated")
+    }
+}
+
+/// A start value for one variable, typed as the FMU declares it (Real in the FMU's unit).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// fmi2SetReal.
+    Real(f64),
+    /// fmi2SetInteger.
+    Integer(i32),
+    /// fmi2SetBoolean.
+    Boolean(bool),
+    /// fmi2SetString.
+    String(String),
+}
+
+/// The conversion of one connection: `stage1` then `stage2`, each `x * factor + offset`
+/// (identity stages are None, so that unconverted values are copied untouched).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Conversion {
+    /// Applied first: (factor, offset).
+    pub to_base: Option<(f64, f64)>,
+    /// Then: (factor, offset) of the destination's unit, inverted: (x - offset) / factor.
+    pub from_base: Option<(f64, f64)>,
+}
+
+impl Conversion {
+    /// A linear transformation `factor * x + offset`.
+    pub fn linear(factor: f64, offset: f64) -> Self {
+        Conversion { to_base: (factor != 1.0 || offset != 0.0).then_some((factor, offset)), from_base: None }
+    }
+    /// From a value in unit `a` to one in unit `b` (same dimension).
+    pub fn units(a: &Unit, b: &Unit) -> Self {
+        let id = |u: &Unit| u.factor == 1.0 && u.offset == 0.0;
+        if a.factor == b.factor && a.offset == b.offset {
+            return Conversion::default();
+        }
+        Conversion {
+            to_base: (!id(a)).then_some((a.factor, a.offset)),
+            from_base: (!id(b)).then_some((b.factor, b.offset)),
+        }
+    }
+    /// Whether it changes nothing.
+    pub fn is_identity(&self) -> bool {
+        self.to_base.is_none() && self.from_base.is_none()
+    }
+    #[inline]
+    fn apply(&self, mut x: f64) -> f64 {
+        if let Some((f, o)) = self.to_base {
+            x = x * f + o;
+        }
+        if let Some((f, o)) = self.from_base {
+            x = (x - o) / f;
+        }
+        x
+    }
+}
+
+/// A connection between two Real variables, by component index.
+#[derive(Clone, Debug)]
+pub struct Link {
+    /// Source component and output.
+    pub src: (usize, String),
+    /// Destination component and input.
+    pub dst: (usize, String),
+    /// Its conversion.
+    pub conversion: Conversion,
+    /// How it is named in messages ("plant.tension -> controller.tension_meas").
+    pub label: String,
+}
+
+/// One (source, destination) pair of the step loop: the source's outputs in `src_range` of
+/// its output buffer go to the destination's inputs `vr`.
+struct Edge {
+    dst: usize,
+    vr: Vec<u32>,
+    offset: usize,
+    conversions: Option<Vec<Conversion>>,
+    buf: Vec<f64>,
+}
+
+struct Plan {
+    out_vr: Vec<u32>,
+    out_buf: Vec<f64>,
+    edges: Vec<Edge>,
+}
+
+/// The recorded values of a run: `time` and one column per recorded name, row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// "time", then the recorded names.
+    pub names: Vec<String>,
+    /// (1 + names.len() - 1) values per row.
+    pub data: Vec<f64>,
+}
+
+impl Trajectory {
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.data.len() / self.names.len()
+    }
+    /// Column `j` (0: time).
+    pub fn column(&self, j: usize) -> Vec<f64> {
+        self.data.chunks_exact(self.names.len()).map(|r| r[j]).collect()
+    }
+}
+
+/// The coupled system.
+pub struct System {
+    /// The components, in the system's order.
+    pub components: Vec<Component>,
+    /// The connections.
+    pub links: Vec<Link>,
+    /// Component indices in the order of the step loop.
+    pub order: Vec<usize>,
+    plans: Vec<Plan>,
+    record: Vec<(usize, usize)>,
+    record_names: Vec<String>,
+    time: f64,
+    /// Seconds spent inside the FMI calls of the step loop, when profiling.
+    pub fmu_seconds: f64,
+}
+
+fn split(name: &str) -> Result<(&str, &str), Error> {
+    match name.split_once('.') {
+        Some((a, b)) if !a.is_empty() && !b.is_empty() => Ok((a, b)),
+        _ => Err(format!("{name:?} is not of the form '<instance>.<variable>'")),
+    }
+}
+
+impl System {
+    /// A system of `components` and `links` (checked: variables exist, are Real, outputs to
+    /// inputs, each input fed once; the order derived, an algebraic loop refused).
+    pub fn new(components: Vec<Component>, links: Vec<Link>) -> Result<Self, Error> {
+        let mut sinks = BTreeSet::new();
+        for l in &links {
+            for ((c, var), causality) in [(&l.src, "output"), (&l.dst, "input")] {
+                let comp = &components[*c];
+                let v = comp.variable(var).map_err(|e| format!("connection {}: {e}", l.label))?;
+                if v.causality != causality {
+                    return Err(format!(
+                        "connection {}: {}.{var} is {}, not {causality}",
+                        l.label, comp.name, v.causality
+                    ));
+                }
+                if v.ty != VarType::Real {
+                    return Err(format!(
+                        "connection {}: {}.{var} is {}; only Real variables can be connected",
+                        l.label,
+                        comp.name,
+                        v.ty.name()
+                    ));
+                }
+            }
+            if !sinks.insert(l.dst.clone()) {
+                return Err(format!("input {}.{} is connected twice", components[l.dst.0].name, l.dst.1));
+            }
+        }
+        let order = evaluation_order(&components, &links)?;
+        Ok(System {
+            components,
+            links,
+            order,
+            plans: Vec::new(),
+            record: Vec::new(),
+            record_names: Vec::new(),
+            time: 0.0,
+            fmu_seconds: 0.0,
+        })
+    }
+
+    /// The index of component `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.components.iter().position(|c| c.name == name)
+    }
+
+    /// Checks `instance.variable` names for recording (any Real variable).
+    pub fn check_record(&self, names: &[String]) -> Result<Vec<(usize, String)>, Error> {
+        let mut out = Vec::new();
+        for r in names {
+            let (inst, var) = split(r).map_err(|e| format!("--record {e}"))?;
+            let c = self.index(inst).ok_or_else(|| {
+                format!("--record {r}: no FMU instance '{inst}' (instances: {})", self.instance_names())
+            })?;
+            let v = self.components[c].variable(var).map_err(|e| format!("--record {r}: {e}"))?;
+            if v.ty != VarType::Real {
+                return Err(format!("--record {r}: {} is {}; only Real variables can be recorded", r, v.ty.name()));
+            }
+            out.push((c, var.to_string()));
+        }
+        Ok(out)
+    }
+
+    /// "plant, controller".
+    pub fn instance_names(&self) -> String {
+        self.components.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+    }
+
+    /// Builds the step loop's plan: value references, buffers, what each get/set carries.
+    pub fn prepare(&mut self, record: &[String]) -> Result<(), Error> {
+        let rec = self.check_record(record)?;
+        let n = self.components.len();
+        let mut outs: Vec<Vec<String>> = vec![Vec::new(); n];
+        // one edge per (source, destination) pair, in the order of the first connection of each
+        let mut pairs: Vec<((usize, usize), Vec<usize>)> = Vec::new();
+        for (i, l) in self.links.iter().enumerate() {
+            let key = (l.src.0, l.dst.0);
+            match pairs.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, v)) => v.push(i),
+                None => pairs.push((key, vec![i])),
+            }
+        }
+        let mut plans: Vec<Plan> =
+            (0..n).map(|_| Plan { out_vr: Vec::new(), out_buf: Vec::new(), edges: Vec::new() }).collect();
+        for ((s, d), links) in &pairs {
+            let offset = outs[*s].len();
+            let mut vr = Vec::new();
+            let mut convs = Vec::new();
+            for &i in links {
+                let l = &self.links[i];
+                outs[*s].push(l.src.1.clone());
+                vr.push(self.components[*d].variable(&l.dst.1)?.vr);
+                convs.push(l.conversion);
+            }
+            let any = convs.iter().any(|c| !c.is_identity());
+            plans[*s].edges.push(Edge {
+                dst: *d,
+                buf: vec![0.0; vr.len()],
+                vr,
+                offset,
+                conversions: any.then_some(convs),
+            });
+        }
+        let mut cols = Vec::new();
+        for (c, var) in &rec {
+            let pos = match outs[*c].iter().position(|o| o == var) {
+                Some(p) => p,
+                None => {
+                    outs[*c].push(var.clone());
+                    outs[*c].len() - 1
+                }
+            };
+            cols.push((*c, pos));
+        }
+        for (c, plan) in plans.iter_mut().enumerate() {
+            for o in &outs[c] {
+                plan.out_vr.push(self.components[c].variable(o)?.vr);
+            }
+            plan.out_buf = vec![0.0; outs[c].len()];
+        }
+        self.plans = plans;
+        self.record = cols;
+        self.record_names = record.to_vec();
+        Ok(())
+    }
+
+    /// Instantiates (first run) or resets (`fmi2Reset`, later runs) every FMU, applies the
+    /// start values, and initialises the system at `start_time`: in initialization mode the
+    /// connected values are passed on once in the step loop's order.
+    pub fn initialize(&mut self, start: &[Vec<(String, Value)>], start_time: f64) -> Result<(), Error> {
+        if self.plans.is_empty() {
+            self.prepare(&[])?;
+        }
+        for &c in &self.order.clone() {
+            let comp = &mut self.components[c];
+            if comp.instance.is_none() {
+                comp.instantiate()?;
+            } else {
+                super::log::clear(&comp.name);
+                comp.initialized = false;
+                let r = Common::reset(comp.inst());
+                check(r.map(|_| ()), "fmi2Reset", comp, start_time)?;
+            }
+        }
+        for &c in &self.order.clone() {
+            let comp = &mut self.components[c];
+            let r = comp.inst().setup_experiment(None, start_time, None);
+            check(r.map(|_| ()), "fmi2SetupExperiment", comp, start_time)?;
+            set_values(comp, start.get(c).map(|v| v.as_slice()).unwrap_or(&[]))?;
+        }
+        for &c in &self.order.clone() {
+            let comp = &mut self.components[c];
+            let r = comp.inst().enter_initialization_mode();
+            check(r.map(|_| ()), "fmi2EnterInitializationMode", comp, start_time)?;
+        }
+        self.exchange(start_time, false)?;
+        for &c in &self.order.clone() {
+            let comp = &mut self.components[c];
+            let r = comp.inst().exit_initialization_mode();
+            check(r.map(|_| ()), "fmi2ExitInitializationMode", comp, start_time)?;
+            comp.initialized = true;
+        }
+        self.time = start_time;
+        Ok(())
+    }
+
+    /// One exchange: for each FMU in order, get its outputs, set the inputs they feed.
+    #[inline]
+    fn exchange(&mut self, t: f64, profile: bool) -> Result<(), Error> {
+        let clock = std::time::Instant::now;
+        for &c in &self.order {
+            let plan = &mut self.plans[c];
+            if !plan.out_vr.is_empty() {
+                let c0 = profile.then(clock);
+                let r = self.components[c].inst().get_real(&plan.out_vr, &mut plan.out_buf);
+                if let Some(c0) = c0 {
+                    self.fmu_seconds += c0.elapsed().as_secs_f64();
+                }
+                if r.is_err() {
+                    check(r.map(|_| ()), "fmi2GetReal", &self.components[c], t)?;
+                }
+            }
+            for e in &mut plan.edges {
+                let src = &plan.out_buf[e.offset..e.offset + e.vr.len()];
+                let values: &[f64] = match &e.conversions {
+                    None => src,
+                    Some(convs) => {
+                        for ((b, x), cv) in e.buf.iter_mut().zip(src).zip(convs) {
+                            *b = cv.apply(*x);
+                        }
+                        &e.buf
+                    }
+                };
+                let c0 = profile.then(clock);
+                let dst = &mut self.components[e.dst];
+                let r = dst.inst().set_real(&e.vr, values);
+                if let Some(c0) = c0 {
+                    self.fmu_seconds += c0.elapsed().as_secs_f64();
+                }
+                if r.is_err() {
+                    check(r.map(|_| ()), "fmi2SetReal", &self.components[e.dst], t)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Simulates from the current time to `stop_time` with step `step_size`, recording the
+    /// names given to [`System::prepare`] at every communication point (both ends included).
+    /// Points are `t0 + k h`; when `stop_time` is not a whole number of steps away the last
+    /// step is shorter and ends at `stop_time` (as master.py does).
+    pub fn run(&mut self, stop_time: f64, step_size: f64, profile: bool) -> Result<Trajectory, Error> {
+        if !(step_size > 0.0) || !step_size.is_finite() {
+            return Err(format!("the communication step must be positive, got {step_size}"));
+        }
+        let t0 = self.time;
+        let n_float = (stop_time - t0) / step_size;
+        if n_float < -1e-6 || !n_float.is_finite() {
+            return Err(format!("stop time {stop_time} s is before the current time {t0} s"));
+        }
+        let mut n = n_float.round() as usize;
+        let mut last: Option<f64> = None;
+        if (n as f64 - n_float).abs() > 1e-6 {
+            n = n_float.floor() as usize;
+            last = Some(stop_time);
+            n += 1;
+        }
+        let width = 1 + self.record.len();
+        let mut data = vec![0.0; (n + 1) * width];
+        let order = self.order.clone();
+        for k in 0..=n {
+            let t = if last.is_some() && k == n { stop_time } else { t0 + k as f64 * step_size };
+            self.exchange(t, profile)?;
+            let row = &mut data[k * width..(k + 1) * width];
+            row[0] = t;
+            for (j, &(c, i)) in self.record.iter().enumerate() {
+                row[1 + j] = self.plans[c].out_buf[i];
+            }
+            if k == n {
+                break;
+            }
+            let h = match last {
+                Some(stop) if k + 1 == n => stop - (t0 + k as f64 * step_size),
+                _ => step_size,
+            };
+            for &c in &order {
+                let comp = &mut self.components[c];
+                let c0 = profile.then(std::time::Instant::now);
+                let r = comp.inst().do_step(t, h, false);
+                if let Some(c0) = c0 {
+                    self.fmu_seconds += c0.elapsed().as_secs_f64();
+                }
+                if r.is_err() {
+                    check(r.map(|_| ()), "fmi2DoStep", comp, t)?;
+                }
+            }
+        }
+        self.time = if last.is_some() { stop_time } else { t0 + n as f64 * step_size };
+        let mut names = vec!["time".to_string()];
+        names.extend(self.record_names.iter().cloned());
+        Ok(Trajectory { names, data })
+    }
+
+    /// fmi2Terminate (initialised instances) and free every instance, in reverse order.
+    pub fn terminate(&mut self) {
+        for &c in self.order.iter().rev() {
+            let comp = &mut self.components[c];
+            if let Some(inst) = comp.instance.as_mut() {
+                if comp.initialized {
+                    let _ = Common::terminate(inst);
+                }
+            }
+            comp.instance = None;
+            comp.initialized = false;
+        }
+    }
+}
+
+impl Drop for System {
+    fn drop(&mut self) {
+        self.terminate();
+    }
+}
+
+fn check(r: Result<(), fmi::fmi2::Fmi2Error>, what: &str, comp: &Component, t: f64) -> Result<(), Error> {
+    r.map_err(|e| {
+        let status = match e {
+            fmi::fmi2::Fmi2Error::Discard => "fmi2Discard".to_string(),
+            fmi::fmi2::Fmi2Error::Error => "fmi2Error".to_string(),
+            fmi::fmi2::Fmi2Error::Fatal => "fmi2Fatal".to_string(),
+            other => other.to_string(),
+        };
+        format!("{what} of {} returned {status} at t = {t:.6} s{}", comp.name, super::log::last_message(&comp.name))
+    })
+}
+
+fn set_values(comp: &mut Component, values: &[(String, Value)]) -> Result<(), Error> {
+    for (name, value) in values {
+        let v = comp.variable(name)?.clone();
+        let vr = [v.vr];
+        let r = match (value, v.ty) {
+            (Value::Real(x), VarType::Real) => comp.inst().set_real(&vr, &[*x]),
+            (Value::Integer(i), VarType::Integer | VarType::Enumeration) => comp.inst().set_integer(&vr, &[*i]),
+            (Value::Boolean(b), VarType::Boolean) => comp.inst().set_boolean(&vr, &[*b as i32]),
+            (Value::String(s), VarType::String) => {
+                let cs = std::ffi::CString::new(s.as_str())
+                    .map_err(|_| format!("{}.{name}: a NUL in the string", comp.name))?;
+                comp.inst().set_string(&vr, &[cs]).map(|_| fmi::fmi2::Fmi2Res::OK)
+            }
+            (val, ty) => return Err(format!("{}.{name} is {}, got {val:?}", comp.name, ty.name())),
+        };
+        check(r.map(|_| ()), &format!("setting the start value of {name}"), comp, 0.0)?;
+    }
+    Ok(())
+}
+
+/// master.py's `_evaluation_order`: the topological order of the FMUs along connections into
+/// inputs that some output of the destination depends on directly.
+pub fn evaluation_order(components: &[Component], links: &[Link]) -> Result<Vec<usize>, Error> {
+    let n = components.len();
+    let mut edges: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); n];
+    let mut indeg = vec![0usize; n];
+    for l in links {
+        let (si, di) = (l.src.0, l.dst.0);
+        if components[di].feeds_through(&l.dst.1) && !edges[si].contains(&di) {
+            if si == di {
+                return Err(format!("algebraic loop: {} feeds straight through {}", l.label, components[di].name));
+            }
+            edges[si].insert(di);
+            indeg[di] += 1;
+        }
+    }
+    let mut order = Vec::new();
+    let mut ready: std::collections::VecDeque<usize> = (0..n).filter(|&i| indeg[i] == 0).collect();
+    while let Some(i) = ready.pop_front() {
+        order.push(i);
+        let mut next: Vec<usize> = edges[i].iter().copied().collect();
+        next.sort_by(|a, b| components[*a].name.cmp(&components[*b].name));
+        for m in next {
+            indeg[m] -= 1;
+            if indeg[m] == 0 {
+                ready.push_back(m);
+            }
+        }
+    }
+    if order.len() != n {
+        let mut left: Vec<&str> = (0..n).filter(|i| !order.contains(i)).map(|i| components[i].name.as_str()).collect();
+        left.sort();
+        let through: Vec<&str> = links
+            .iter()
+            .filter(|l| {
+                !order.contains(&l.src.0) && !order.contains(&l.dst.0) && components[l.dst.0].feeds_through(&l.dst.1)
+            })
+            .map(|l| l.label.as_str())
+            .collect();
+        return Err(format!(
+            "algebraic loop through FMUs with direct feedthrough: {} (connections {})",
+            left.join(", "),
+            through.join(", ")
+        ));
+    }
+    Ok(order)
+}

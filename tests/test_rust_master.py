@@ -1,0 +1,275 @@
+"""`webtension run` (the Rust master, src/master/) against the FMPy harness (master.py).
+
+The Rust master reads the system from dist/WebTensionSystem.ssp (the .ssd of each case and its
+.ssv parameter sets) and must give, at every communication point, the very doubles the
+harness gives for the same case: the same start values, the same Gauss-Seidel order, the
+same values passed in the same calls.  Also: a third-party FMU (the pythonfmu plant), unit
+conversions on connections (ssc:LinearTransformation, kgf to N), and the refusals (an
+incompatible connection, an algebraic loop, an unknown variable), each before any run,
+exit code 2, naming what is wrong.
+"""
+
+import os
+import re
+import subprocess
+import sys
+import sysconfig
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from webtension_cosim.scenarios import RECORD, Scenario
+from webtension_cosim.simulation import simulate
+
+REPO = Path(__file__).resolve().parent.parent
+BIN = REPO / "target" / "release" / "webtension"
+
+
+@pytest.fixture(scope="session")
+def rust_master():
+    """target/release/webtension (built by ./build-fmu; built here if missing)."""
+    if not BIN.exists():
+        subprocess.run(["cargo", "build", "--release", "--locked", "--bin", "webtension"], cwd=REPO, check=True)
+    return str(BIN)
+
+
+def run_rust(rust_master, *args, env=None):
+    return subprocess.run([rust_master, "run", *map(str, args)], capture_output=True, text=True, env=env)
+
+
+def table(path) -> dict:
+    t = pq.read_table(path)
+    return {n: t.column(n).to_numpy() for n in t.column_names}
+
+
+def assert_bits_equal(rust: dict, harness: np.ndarray, names):
+    assert list(rust) == ["time", *names]
+    for n in ["time", *names]:
+        a, b = np.ascontiguousarray(rust[n]), np.ascontiguousarray(harness[n])
+        assert a.shape == b.shape, n
+        diff = np.flatnonzero(a.view(np.uint64) != b.view(np.uint64))
+        assert diff.size == 0, f"{n}: first difference at row {diff[0]}: {a[diff[0]]!r} vs {b[diff[0]]!r}"
+
+
+@pytest.mark.parametrize("case", ["Case4", "LC", "Case1"])
+def test_the_rust_master_gives_the_harness_doubles(rust_master, ssp_file, fmus, sim, tmp_path, case):
+    out = tmp_path / f"{case}.parquet"
+    r = run_rust(rust_master, ssp_file, "--variant", case, "--record", ",".join(RECORD), "--out", out)
+    assert r.returncode == 0, r.stderr
+    ours = table(out)
+    assert len(ours["time"]) == 10001
+    assert_bits_equal(ours, sim(Scenario(case)), RECORD)
+
+
+def test_csv_carries_the_same_doubles(rust_master, ssp_file, sim, tmp_path):
+    out = tmp_path / "case4.csv"
+    names = ("plant.tension", "controller.u_u")
+    r = run_rust(rust_master, ssp_file, "--record", ",".join(names), "--out", out)
+    assert r.returncode == 0, r.stderr
+    lines = out.read_text().splitlines()
+    assert lines[0] == "time,plant.tension,controller.u_u"
+    cols = list(zip(*[[float(x) for x in line.split(",")] for line in lines[1:]]))
+    harness = sim(Scenario("Case4"))
+    for j, n in enumerate(("time", *names)):
+        assert list(cols[j]) == harness[n].tolist(), n
+
+
+def test_set_with_a_unit_string_is_the_harness_run_with_that_set_point(rust_master, ssp_file, fmus, tmp_path):
+    out = tmp_path / "t.parquet"
+    r = run_rust(
+        rust_master, ssp_file, "--set", "controller.tension_ref=0.3 kgf", "--stop", "2 s", "--record", "plant.tension", "--out", out
+    )
+    assert r.returncode == 0, r.stderr
+    harness = simulate(Scenario("Case4", t_ref="0.3 kgf", stop_time=2.0), *fmus, record=("plant.tension",))
+    assert_bits_equal(table(out), harness, ("plant.tension",))
+
+
+def test_a_stop_time_off_the_grid_ends_with_a_shorter_step(rust_master, ssp_file, fmus, tmp_path):
+    from webtension_cosim.simulation import make_system
+
+    out = tmp_path / "t.parquet"
+    r = run_rust(rust_master, ssp_file, "--stop", "0.0105", "--record", "plant.tension", "--out", out)
+    assert r.returncode == 0, r.stderr
+    system = make_system(Scenario("Case4"), *fmus)
+    try:
+        harness = system.run(0.0105, 1e-3, record=("plant.tension",))
+    finally:
+        system.terminate()
+    assert_bits_equal(table(out), harness, ("plant.tension",))
+    assert table(out)["time"][-1] == 0.0105
+
+
+# ------------------------------------------------------------------ a third-party FMU
+
+
+def _libpython() -> str | None:
+    name = sysconfig.get_config_var("LDLIBRARY") or ""
+    for d in (sysconfig.get_config_var("LIBDIR"), "/usr/lib/x86_64-linux-gnu"):
+        if d and name and (Path(d) / name).exists():
+            return str(Path(d) / name)
+    return None
+
+
+def test_the_pythonfmu_plant_runs_under_the_rust_master(rust_master, ssp_file, controller_fmu, py_plant_fmu, tmp_path):
+    """pythonfmu's binary embeds the Python of the process that loads it: the Rust master
+    loads libpython first (--preload, RTLD_GLOBAL), with this interpreter's module path."""
+    lib = _libpython()
+    if lib is None:
+        pytest.skip("no shared libpython for this interpreter")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p), PYTHONHOME=sys.base_prefix)
+    out = tmp_path / "py.parquet"
+    names = ("plant.tension", "plant.omega_u", "controller.u_u")
+    r = run_rust(
+        rust_master,
+        ssp_file,
+        "--fmu",
+        f"plant={py_plant_fmu}",
+        "--assume-no-feedthrough",
+        "plant",
+        "--preload",
+        lib,
+        "--record",
+        ",".join(names),
+        "--out",
+        out,
+        env=env,
+    )
+    assert r.returncode == 0, r.stderr
+    harness = simulate(Scenario("Case4"), py_plant_fmu, controller_fmu, record=names, assume_no_feedthrough=True)
+    assert_bits_equal(table(out), harness, names)
+
+
+# ------------------------------------------------------------------ conversions, refusals
+
+
+def _edit_ssp(src, dest, edit):
+    """A copy of the SSP with its SystemStructure.ssd passed through ``edit`` (text -> text)."""
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dest, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "SystemStructure.ssd":
+                data = edit(data.decode()).encode()
+            zout.writestr(item, data)
+    return dest
+
+
+TENSION_CONN = 'startElement="plant" startConnector="tension" endElement="controller" endConnector="tension_meas"'
+
+
+def _connector_unit(text, element, connector, unit):
+    """The ssd text with the unit of ``element``'s connector ``connector`` replaced."""
+    start = text.index(f'<ssd:Component name="{element}"')
+    at = text.index(f'<ssd:Connector name="{connector}"', start)
+    end = text.index("</ssd:Connector>", at)
+    old = text[at:end]
+    new = old.replace('unit="N"', f'unit="{unit}"').replace('unit="V"', f'unit="{unit}"')
+    return text[:at] + new + text[end:]
+
+
+def test_a_linear_transformation_scales_the_connection(rust_master, ssp_file, fmus, tmp_path):
+    """A factor of 1 + 2^-3 on plant.tension -> controller.tension_meas: the controller sees
+    a tension 12.5 % high, exactly the harness with the same conversion (an alias)."""
+    from webtension_cosim.master import System
+    from webtension_cosim.simulation import scenario_start_values
+
+    ssp = _edit_ssp(
+        ssp_file,
+        tmp_path / "lin.ssp",
+        lambda t: re.sub(
+            f"<ssd:Connection {TENSION_CONN}\\s*/>",
+            f'<ssd:Connection {TENSION_CONN}><ssc:LinearTransformation factor="1.125" offset="0.25"/></ssd:Connection>',
+            t,
+        ),
+    )
+    out = tmp_path / "lin.parquet"
+    names = ("plant.tension", "controller.u_u")
+    r = run_rust(rust_master, ssp, "--stop", "3", "--record", ",".join(names), "--out", out)
+    assert r.returncode == 0, r.stderr
+    conns = [(s, d) if d != "controller.tension_meas" else ("plant.tension_scaled", d) for s, d in _pairs()]
+    system = System(
+        {"plant": fmus[0], "controller": fmus[1]}, conns, aliases={"plant": {"tension_scaled": ("tension", 1.125, 0.25)}}
+    )
+    try:
+        system.initialize(scenario_start_values(Scenario("Case4"), *fmus))
+        harness = system.run(3.0, 1e-3, record=names)
+    finally:
+        system.terminate()
+    assert_bits_equal(table(out), harness, names)
+    unscaled = simulate(Scenario("Case4", stop_time=3.0), *fmus, record=names)
+    assert abs(table(out)["plant.tension"][-1] - unscaled["plant.tension"][-1]) > 0.1  # the loop holds another tension
+
+
+def _pairs():
+    from webtension_cosim.scenarios import PLANT_CONTROLLER
+
+    return list(PLANT_CONTROLLER)
+
+
+def test_kgf_to_newton_on_a_connection_is_converted(rust_master, ssp_file, fmus, tmp_path):
+    """The plant's tension connector in kgf (an ssd:Units entry), the controller's in N: the
+    value is multiplied by 9.80665 on the way (the plant's N taken as kgf: a tension 9.8 times
+    too high reaches the controller, which then holds 1/9.8 of the set point)."""
+    kgf = '<ssc:Unit name="kgf"><ssc:BaseUnit kg="1" m="1" s="-2" factor="9.80665"/></ssc:Unit>'
+    ssp = _edit_ssp(
+        ssp_file,
+        tmp_path / "kgf.ssp",
+        lambda t: _connector_unit(t, "plant", "tension", "kgf").replace("<ssd:Units>", "<ssd:Units>" + kgf),
+    )
+    out = tmp_path / "kgf.parquet"
+    r = run_rust(rust_master, ssp, "--record", "plant.tension,controller.tension_meas", "--out", out)
+    assert r.returncode == 0, r.stderr
+    t = table(out)
+    # controller.tension_meas is an input: recorded as the controller holds it
+    np.testing.assert_array_equal(t["controller.tension_meas"], t["plant.tension"] * 9.80665)
+    assert t["plant.tension"][-1] == pytest.approx(4.903325 / 9.80665, rel=0.05)
+
+
+def test_an_incompatible_connection_is_refused_before_the_run(rust_master, ssp_file, tmp_path):
+    ssp = _edit_ssp(ssp_file, tmp_path / "bad.ssp", lambda t: _connector_unit(t, "plant", "tension", "V"))
+    out = tmp_path / "never.csv"
+    r = run_rust(rust_master, ssp, "--out", out)
+    assert r.returncode == 2
+    assert "plant.tension -> controller.tension_meas" in r.stderr and "incompatible units" in r.stderr, r.stderr
+    assert "'V'" in r.stderr and "'N'" in r.stderr
+    assert not out.exists()
+
+
+def test_an_algebraic_loop_is_refused_naming_it(rust_master, ssp_file, py_plant_fmu, tmp_path):
+    """The pythonfmu plant declares no output dependencies (every output depends on every
+    input); with the controller's feedthrough that is a loop: refused before loading anything."""
+    r = run_rust(rust_master, ssp_file, "--fmu", f"plant={py_plant_fmu}")
+    assert r.returncode == 2
+    assert "algebraic loop" in r.stderr and "controller, plant" in r.stderr, r.stderr
+    assert "plant.tension -> controller.tension_meas" in r.stderr and "controller.u_u -> plant.u_u" in r.stderr
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--set", "controller.no_such=1"], "has no variable 'no_such'"),
+        (["--set", "plant.tension_0=0.5 V"], "unit 'V'"),
+        (["--set", "controller.tension_meas=3"], "connected input"),
+        (["--set", "plant.tension_0=-1"], "below the FMU's min"),
+        (["--set", "nobody.x=1"], "no FMU instance 'nobody'"),
+        (["--record", "plant.tension,plant.nope"], "has no variable 'nope'"),
+        (["--record", "tension"], "not of the form"),
+        (["--variant", "Case9"], "no variant 'Case9'"),
+        (["--stop", "3 kgf"], "unit 'kgf'"),
+        (["--out", "x.txt"], ".csv or a .parquet"),
+        (["--fmu", "robot=x.fmu"], "no component 'robot'"),
+    ],
+)
+def test_bad_input_is_refused_with_exit_code_2(rust_master, ssp_file, args, message):
+    r = run_rust(rust_master, ssp_file, *args)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert message in r.stderr, r.stderr
+    assert "panicked" not in r.stderr
+
+
+def test_every_subcommand_has_help(rust_master):
+    for sub in ("run", "sweep"):
+        r = subprocess.run([rust_master, sub, "--help"], capture_output=True, text=True)
+        assert r.returncode == 0 and "Usage:" in r.stdout, (sub, r.stderr)
