@@ -107,7 +107,7 @@ pub fn run(args: &RunArgs) -> Result<(), String> {
     let stop = stop.or(p.stop_time).ok_or("no stop time: give --stop (the SSP has no DefaultExperiment stopTime)")?;
     let step =
         step.or(p.step_size).ok_or("no communication step: give --step (the SSP has no fixed-step annotation)")?;
-    if !(step > 0.0) {
+    if step.is_nan() || step <= 0.0 {
         return Err(format!("--step {step} s: must be positive"));
     }
     if stop < p.start_time {

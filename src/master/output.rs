@@ -16,6 +16,9 @@ use std::io::Write;
 use std::path::Path;
 use std::sync::Arc;
 
+/// Key-value metadata of a Parquet file.
+pub type Metadata = Vec<(String, String)>;
+
 /// One column of a table; `None` is a null.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Column {
@@ -128,7 +131,7 @@ pub fn write_parquet(path: &Path, cols: &[Named], metadata: &[(String, String)])
 }
 
 /// A Parquet file's columns (flat schemas of the four types above) and key-value metadata.
-pub fn read_parquet(path: &Path) -> Result<(Vec<Named>, Vec<(String, String)>), String> {
+pub fn read_parquet(path: &Path) -> Result<(Vec<Named>, Metadata), String> {
     let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let reader = SerializedFileReader::new(file).map_err(err(path))?;
     let meta = reader.metadata().file_metadata();

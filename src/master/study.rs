@@ -146,6 +146,9 @@ pub fn py_float(x: f64) -> String {
     }
 }
 
+/// Named values, in order.
+pub type Values<T> = Vec<(String, T)>;
+
 /// A typed SI value of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Val {
@@ -406,7 +409,7 @@ pub fn study_from_toml(data: &toml::Table, base: &Path, name: &str) -> Result<St
 
 /// The inline form: `--set NAME=V` (fixed) or `NAME=V1,V2,...` (a grid axis), `--sample
 /// NAME=LOW..HIGH` (a sampled axis). Returns (fixed values, axes).
-pub fn inline(sets: &[String], samples: &[String]) -> Result<(Vec<(String, Raw)>, Vec<Axis>), StudyError> {
+pub fn inline(sets: &[String], samples: &[String]) -> Result<(Values<Raw>, Vec<Axis>), StudyError> {
     let mut fixed = Vec::new();
     let mut axes = Vec::new();
     let mut problems = Vec::new();
@@ -723,10 +726,10 @@ pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
         };
         r.case_si.insert(format!("controller.{name}"), v);
     }
-    if !(study.stop_time > 0.0) || !study.stop_time.is_finite() {
+    if study.stop_time.is_nan() || study.stop_time <= 0.0 || !study.stop_time.is_finite() {
         r.problems.push(format!("stop time {} s: must be positive", py_float(study.stop_time)));
     }
-    if !(study.step_size > 0.0) || !study.step_size.is_finite() {
+    if study.step_size.is_nan() || study.step_size <= 0.0 || !study.step_size.is_finite() {
         r.problems.push(format!("communication step {} s: must be positive", py_float(study.step_size)));
     } else {
         let n = study.stop_time / study.step_size;
@@ -821,7 +824,7 @@ pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
         if let Some(v) = v.filter(|v| v.ty != VarType::Real) {
             r.problems.push(format!("axis {}: a range needs a Real variable, {} is {}", a.name, a.name, v.ty.name()));
         } else if let (Some(Val::Real(l)), Some(Val::Real(h))) = (lo, hi) {
-            if !(l < h) {
+            if l.is_nan() || h.is_nan() || l >= h {
                 r.problems.push(format!(
                     "axis {}: range low {} is not below high {}",
                     a.name,

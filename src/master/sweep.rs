@@ -261,7 +261,7 @@ impl Runner {
 
     /// The start values of a run (docs/studies.md, "What a run does"; scenarios.start_values),
     /// SI, per instance, in the order they are set.
-    fn start_values(&self, run: &Run) -> (Vec<(String, Val)>, Vec<(String, Val)>, f64) {
+    fn start_values(&self, run: &Run) -> (study::Values<Val>, study::Values<Val>, f64) {
         let (p, c) = (&self.plant_md, &self.controller_md);
         let start = |md: &super::md::ModelDescription, n: &str| md.variable(n).and_then(|v| study::start_si(md, v));
         let get = |list: &[(String, Val)], n: &str| list.iter().find(|(k, _)| k == n).map(|(_, v)| *v);

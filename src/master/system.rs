@@ -439,7 +439,7 @@ impl System {
     /// Points are `t0 + k h`; when `stop_time` is not a whole number of steps away the last
     /// step is shorter and ends at `stop_time` (as master.py does).
     pub fn run(&mut self, stop_time: f64, step_size: f64, profile: bool) -> Result<Trajectory, Error> {
-        if !(step_size > 0.0) || !step_size.is_finite() {
+        if step_size.is_nan() || step_size <= 0.0 || !step_size.is_finite() {
             return Err(format!("the communication step must be positive, got {step_size}"));
         }
         let t0 = self.time;
