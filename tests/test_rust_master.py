@@ -78,13 +78,19 @@ def test_csv_carries_the_same_doubles(rust_master, ssp_file, sim, tmp_path):
 
 
 def test_set_with_a_unit_string_is_the_harness_run_with_that_set_point(rust_master, ssp_file, fmus, tmp_path):
+    """--set overrides the SSP's bindings: the set point in kgf, and the plant's initial tension
+    the harness derives from it (the SSP's is that of 0.5 kgf)."""
+    from webtension_cosim.simulation import scenario_start_values
+
+    sc = Scenario("Case4", t_ref="0.3 kgf", stop_time=2.0)
+    t0 = scenario_start_values(sc, *fmus)["plant"]["tension_0"]
     out = tmp_path / "t.parquet"
-    r = run_rust(
-        rust_master, ssp_file, "--set", "controller.tension_ref=0.3 kgf", "--stop", "2 s", "--record", "plant.tension", "--out", out
-    )
+    sets = ["--set", "controller.tension_ref=0.3 kgf", "--set", f"plant.tension_0={t0!r}"]
+    r = run_rust(rust_master, ssp_file, *sets, "--stop", "2 s", "--record", "plant.tension", "--out", out)
     assert r.returncode == 0, r.stderr
-    harness = simulate(Scenario("Case4", t_ref="0.3 kgf", stop_time=2.0), *fmus, record=("plant.tension",))
+    harness = simulate(sc, *fmus, record=("plant.tension",))
     assert_bits_equal(table(out), harness, ("plant.tension",))
+    assert harness["plant.tension"][-1] == pytest.approx(0.3 * 9.80665, abs=0.1)
 
 
 def test_a_stop_time_off_the_grid_ends_with_a_shorter_step(rust_master, ssp_file, fmus, tmp_path):
@@ -119,12 +125,25 @@ def test_the_pythonfmu_plant_runs_under_the_rust_master(rust_master, ssp_file, c
     lib = _libpython()
     if lib is None:
         pytest.skip("no shared libpython for this interpreter")
+    from webtension_cosim.simulation import plant_coupling, scenario_start_values
+
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p), PYTHONHOME=sys.base_prefix)
     out = tmp_path / "py.parquet"
     names = ("plant.tension", "plant.omega_u", "controller.u_u")
+    # this plant declares its own nominal friction (C_u, b_u): the case's C_hat, b_hat follow it
+    starts = scenario_start_values(
+        Scenario("Case4"), py_plant_fmu, controller_fmu, plant_coupling(py_plant_fmu, None, True)
+    )
+    sets = []
+    for inst, values in starts.items():
+        for name, value in values.items():
+            if name != "tension_meas":  # connected: the master passes the plant's tension
+                text = str(value).lower() if isinstance(value, bool) else repr(value)
+                sets += ["--set", f"{inst}.{name}={text}"]
     r = run_rust(
         rust_master,
         ssp_file,
+        *sets,
         "--fmu",
         f"plant={py_plant_fmu}",
         "--assume-no-feedthrough",
@@ -145,12 +164,12 @@ def test_the_pythonfmu_plant_runs_under_the_rust_master(rust_master, ssp_file, c
 # ------------------------------------------------------------------ conversions, refusals
 
 
-def _edit_ssp(src, dest, edit):
-    """A copy of the SSP with its SystemStructure.ssd passed through ``edit`` (text -> text)."""
+def _edit_ssp(src, dest, edit, ssd="SystemStructure.ssd"):
+    """A copy of the SSP with its ``ssd`` passed through ``edit`` (text -> text)."""
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dest, "w") as zout:
         for item in zin.infolist():
             data = zin.read(item.filename)
-            if item.filename == "SystemStructure.ssd":
+            if item.filename == ssd:
                 data = edit(data.decode()).encode()
             zout.writestr(item, data)
     return dest
@@ -170,8 +189,9 @@ def _connector_unit(text, element, connector, unit):
 
 
 def test_a_linear_transformation_scales_the_connection(rust_master, ssp_file, fmus, tmp_path):
-    """A factor of 1 + 2^-3 on plant.tension -> controller.tension_meas: the controller sees
-    a tension 12.5 % high, exactly the harness with the same conversion (an alias)."""
+    """factor 1.125, offset 0.25 N on plant.tension -> controller.tension_meas: under load-cell
+    feedback (LC) the controller holds 1.125 t + 0.25 at the set point; exactly the harness with
+    the same conversion (an alias of the plant's tension)."""
     from webtension_cosim.master import System
     from webtension_cosim.simulation import scenario_start_values
 
@@ -183,23 +203,26 @@ def test_a_linear_transformation_scales_the_connection(rust_master, ssp_file, fm
             f'<ssd:Connection {TENSION_CONN}><ssc:LinearTransformation factor="1.125" offset="0.25"/></ssd:Connection>',
             t,
         ),
+        ssd="LC.ssd",
     )
     out = tmp_path / "lin.parquet"
     names = ("plant.tension", "controller.u_u")
-    r = run_rust(rust_master, ssp, "--stop", "3", "--record", ",".join(names), "--out", out)
+    r = run_rust(rust_master, ssp, "--variant", "LC", "--stop", "3", "--record", ",".join(names), "--out", out)
     assert r.returncode == 0, r.stderr
     conns = [(s, d) if d != "controller.tension_meas" else ("plant.tension_scaled", d) for s, d in _pairs()]
     system = System(
-        {"plant": fmus[0], "controller": fmus[1]}, conns, aliases={"plant": {"tension_scaled": ("tension", 1.125, 0.25)}}
+        {"plant": fmus[0], "controller": fmus[1]},
+        conns,
+        aliases={"plant": {"tension_scaled": ("tension", 1.125, 0.25)}},
     )
     try:
-        system.initialize(scenario_start_values(Scenario("Case4"), *fmus))
+        system.initialize(scenario_start_values(Scenario("LC"), *fmus))
         harness = system.run(3.0, 1e-3, record=names)
     finally:
         system.terminate()
     assert_bits_equal(table(out), harness, names)
-    unscaled = simulate(Scenario("Case4", stop_time=3.0), *fmus, record=names)
-    assert abs(table(out)["plant.tension"][-1] - unscaled["plant.tension"][-1]) > 0.1  # the loop holds another tension
+    # on its way to (t_ref - 0.25) / 1.125 = 4.14 N, far below the unconverted loop's t_ref
+    assert table(out)["plant.tension"][-1] < 4.903325 - 0.4
 
 
 def _pairs():
@@ -210,8 +233,8 @@ def _pairs():
 
 def test_kgf_to_newton_on_a_connection_is_converted(rust_master, ssp_file, fmus, tmp_path):
     """The plant's tension connector in kgf (an ssd:Units entry), the controller's in N: the
-    value is multiplied by 9.80665 on the way (the plant's N taken as kgf: a tension 9.8 times
-    too high reaches the controller, which then holds 1/9.8 of the set point)."""
+    value is multiplied by 9.80665 on the way (the plant's newtons taken as kgf reach the
+    controller 9.8 times too high; Case 4's observer feedback still holds the true tension)."""
     kgf = '<ssc:Unit name="kgf"><ssc:BaseUnit kg="1" m="1" s="-2" factor="9.80665"/></ssc:Unit>'
     ssp = _edit_ssp(
         ssp_file,
@@ -219,12 +242,12 @@ def test_kgf_to_newton_on_a_connection_is_converted(rust_master, ssp_file, fmus,
         lambda t: _connector_unit(t, "plant", "tension", "kgf").replace("<ssd:Units>", "<ssd:Units>" + kgf),
     )
     out = tmp_path / "kgf.parquet"
-    r = run_rust(rust_master, ssp, "--record", "plant.tension,controller.tension_meas", "--out", out)
+    r = run_rust(rust_master, ssp, "--stop", "5", "--record", "plant.tension,controller.tension_meas", "--out", out)
     assert r.returncode == 0, r.stderr
     t = table(out)
     # controller.tension_meas is an input: recorded as the controller holds it
     np.testing.assert_array_equal(t["controller.tension_meas"], t["plant.tension"] * 9.80665)
-    assert t["plant.tension"][-1] == pytest.approx(4.903325 / 9.80665, rel=0.05)
+    assert t["controller.tension_meas"][0] == 4.903325 * 9.80665
 
 
 def test_an_incompatible_connection_is_refused_before_the_run(rust_master, ssp_file, tmp_path):

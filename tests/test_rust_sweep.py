@@ -49,9 +49,10 @@ def reference(fmus, tmp_path_factory):
     return {r["run_id"]: r for r in table.to_pylist()}
 
 
-def assert_rows_equal(table, reference):
+def assert_rows_equal(table, reference, run_index=(0, 1, 2)):
+    """Rows equal to the reference; ``run_index``: the position in the study that wrote each."""
     assert [r["run_id"] for r in table] == list(reference)
-    assert [r["run_index"] for r in table] == [0, 1, 2]
+    assert [r["run_index"] for r in table] == list(run_index)
     for r in table:
         ref = reference[r["run_id"]]
         assert r["status"] == ref["status"] == "ok" and r["error"] is None
@@ -82,7 +83,15 @@ def test_a_study_started_in_python_is_finished_in_rust(rust_master, fmus, refere
     out = tmp_path / "s.parquet"
     py_sweep(fmus, out, C_HAT[:2], record=("plant.tension",))  # an interrupted study: 2 of its 3 runs
     r = rust_sweep(
-        rust_master, fmus, out, "--set", f"controller.C_hat={','.join(C_HAT)}", "--stop", "2 s", "--record", "plant.tension"
+        rust_master,
+        fmus,
+        out,
+        "--set",
+        f"controller.C_hat={','.join(C_HAT)}",
+        "--stop",
+        "2 s",
+        "--record",
+        "plant.tension",
     )
     assert r.returncode == 0, r.stderr
     assert "2 of 3 runs have a row already; running the other 1" in r.stderr, r.stderr
@@ -96,10 +105,21 @@ def test_a_study_started_in_python_is_finished_in_rust(rust_master, fmus, refere
     assert ours.column("plant.tension").to_pylist()[-1] == reference[rid]["final_tension"]
     # run again: nothing left to do, the table is the same
     again = rust_sweep(
-        rust_master, fmus, out, "--set", f"controller.C_hat={','.join(C_HAT)}", "--stop", "2", "--record", "plant.tension"
+        rust_master,
+        fmus,
+        out,
+        "--set",
+        f"controller.C_hat={','.join(C_HAT)}",
+        "--stop",
+        "2",
+        "--record",
+        "plant.tension",
     )
     assert again.returncode == 0 and "3 of 3 runs have a row already" in again.stderr
-    assert rows(out) == table
+    again_rows = rows(out)
+    assert len(again_rows) == len(table)
+    for a, b in zip(again_rows, table):
+        assert a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
 
 
 def test_a_study_started_in_rust_is_finished_in_python(rust_master, fmus, reference, tmp_path):  # noqa: F811
@@ -121,13 +141,13 @@ def test_a_study_started_in_rust_is_finished_in_python(rust_master, fmus, refere
     assert len(rows(out)) == 2
     # Python reads the Rust parts (and Rust's study.json), runs only the missing 1.0x
     table = py_sweep(fmus, out, C_HAT, record=("plant.tension",)).to_pylist()
-    assert_rows_equal(table, reference)
+    assert_rows_equal(table, reference, run_index=(0, 1, 1))  # 1.2x was run 1 of the Rust study
     assert table[1]["worker"].count(":") == 1 and table[0]["worker"].count(":") == 2
 
 
 def test_another_study_in_the_same_output_is_refused(rust_master, fmus, tmp_path):  # noqa: F811
     out = tmp_path / "s.parquet"
-    py_sweep(fmus, out, C_HAT[:1])
+    py_sweep(fmus, out, C_HAT[:2])
     r = rust_sweep(rust_master, fmus, out, "--set", "controller.C_hat=0.8x,1.0x", "--stop", "3")
     assert r.returncode == 2
     assert "belong to another study (stop_time differ" in r.stderr, r.stderr
@@ -146,7 +166,9 @@ def test_a_failed_run_is_a_row_with_the_fmu_s_message(rust_master, fmus, tmp_pat
 
 def test_bad_input_is_refused_before_any_run_naming_the_axis_and_the_value(rust_master, fmus, tmp_path):  # noqa: F811
     out = tmp_path / "bad.parquet"
-    r = rust_sweep(rust_master, fmus, out, "--set", "controller.C_hat=0.8x,-1", "--set", "controller.tension_ref=0.5 kgf,3 m")
+    r = rust_sweep(
+        rust_master, fmus, out, "--set", "controller.C_hat=0.8x,-1", "--set", "controller.tension_ref=0.5 kgf,3 m"
+    )
     assert r.returncode == 2
     assert "refused before any run" in r.stderr
     assert "axis controller.C_hat (value 2): '-1'" in r.stderr and "below the FMU's min" in r.stderr, r.stderr
@@ -173,7 +195,9 @@ def test_a_study_file_runs_as_in_python(rust_master, fmus, tmp_path):  # noqa: F
     table = rows(out)
     assert [r["run_id"] for r in table] == ids and len(ids) == 6
     assert all(r["status"] == "ok" for r in table)
-    ref = sweep(study, tmp_path / "py.parquet", workers=1, plant=fmus[0], controller=fmus[1], progress=False).to_pylist()
+    ref = sweep(
+        study, tmp_path / "py.parquet", workers=1, plant=fmus[0], controller=fmus[1], progress=False
+    ).to_pylist()
     for a, b in zip(table, ref):
         assert a["plant.b_u"] == b["plant.b_u"] and a["plant.noise_seed"] == b["plant.noise_seed"]
         for c in COLUMNS:
