@@ -36,8 +36,11 @@ fn loadavg() -> String {
         .unwrap_or_default()
 }
 
+/// dist/ of the repository, or $WEBTENSION_DIST.
 fn dist() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("dist")
+    std::env::var_os("WEBTENSION_DIST")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("dist"))
 }
 
 const STOP: f64 = 10.0;

@@ -129,18 +129,25 @@ pub fn run(args: &RunArgs) -> Result<(), String> {
     let order = order.join(" -> ");
     let t0 = std::time::Instant::now();
     p.system.initialize(&p.start, p.start_time)?;
+    let t1 = std::time::Instant::now();
     let tr = p.system.run(stop, step, false)?;
-    let wall = t0.elapsed().as_secs_f64();
+    let t2 = std::time::Instant::now();
     p.system.terminate();
     println!(
-        "ran {}: {} communication points, t = {} .. {} s, step {} s, order {order}, {:.1} ms",
+        "ran {}: {} communication points, t = {} .. {} s, step {} s, order {order}",
         args.system.as_ref().map(|s| s.display().to_string()).unwrap_or_else(|| "the FMUs".into())
             + &args.variant.as_ref().map(|v| format!(" ({v})")).unwrap_or_default(),
         tr.rows(),
         p.start_time,
         stop,
         step,
-        wall * 1e3
+    );
+    println!(
+        "  load + instantiate + initialize {:.1} ms, {} steps {:.2} ms ({:.0} ns per step)",
+        (t1 - t0).as_secs_f64() * 1e3,
+        tr.rows() - 1,
+        (t2 - t1).as_secs_f64() * 1e3,
+        (t2 - t1).as_secs_f64() * 1e9 / (tr.rows().max(2) - 1) as f64
     );
     if let Some(out) = &args.out {
         output::write_trajectory(out, &tr)?;
