@@ -82,17 +82,8 @@ def test_the_run_ids_are_those_of_the_python_plan(rust_master, fmus):  # noqa: F
 def test_a_study_started_in_python_is_finished_in_rust(rust_master, fmus, reference, tmp_path):  # noqa: F811
     out = tmp_path / "s.parquet"
     py_sweep(fmus, out, C_HAT[:2], record=("plant.tension",))  # an interrupted study: 2 of its 3 runs
-    r = rust_sweep(
-        rust_master,
-        fmus,
-        out,
-        "--set",
-        f"controller.C_hat={','.join(C_HAT)}",
-        "--stop",
-        "2 s",
-        "--record",
-        "plant.tension",
-    )
+    study = ("--set", f"controller.C_hat={','.join(C_HAT)}", "--stop", "2 s", "--record", "plant.tension")
+    r = rust_sweep(rust_master, fmus, out, *study)
     assert r.returncode == 0, r.stderr
     assert "2 of 3 runs have a row already; running the other 1" in r.stderr, r.stderr
     table = rows(out)
@@ -104,17 +95,7 @@ def test_a_study_started_in_python_is_finished_in_rust(rust_master, fmus, refere
     assert ours.column_names == ["time", "plant.tension"]
     assert ours.column("plant.tension").to_pylist()[-1] == reference[rid]["final_tension"]
     # run again: nothing left to do, the table is the same
-    again = rust_sweep(
-        rust_master,
-        fmus,
-        out,
-        "--set",
-        f"controller.C_hat={','.join(C_HAT)}",
-        "--stop",
-        "2",
-        "--record",
-        "plant.tension",
-    )
+    again = rust_sweep(rust_master, fmus, out, *study)
     assert again.returncode == 0 and "3 of 3 runs have a row already" in again.stderr
     again_rows = rows(out)
     assert len(again_rows) == len(table)

@@ -4,7 +4,7 @@
 //! The `fmi` crate loads and calls the FMU; its schema has no units, bounds or raw
 //! dependency lists, so the master reads the same file once more, here.
 
-use super::units::{Dims, Unit};
+use super::units::Unit;
 use std::collections::BTreeMap;
 
 /// The type of a scalar variable.
@@ -104,18 +104,8 @@ impl ModelDescription {
         if let Some(ud) = child(root, "UnitDefinitions") {
             for u in ud.children().filter(|c| c.has_tag_name("Unit")) {
                 let name = u.attribute("name").unwrap_or_default().to_string();
-                let mut dims: Dims = [0; 8];
-                let (mut factor, mut offset) = (1.0, 0.0);
-                if let Some(b) = child(u, "BaseUnit") {
-                    for (i, base) in super::units::BASE.iter().enumerate() {
-                        if let Some(e) = b.attribute(*base) {
-                            dims[i] = e.trim().parse().map_err(|_| format!("unit {name}: {base}={e:?}"))?;
-                        }
-                    }
-                    factor = attr_f64(b, "factor")?.unwrap_or(1.0);
-                    offset = attr_f64(b, "offset")?.unwrap_or(0.0);
-                }
-                units.insert(name.clone(), Unit { name, factor, offset, dims });
+                let unit = super::units::unit_from_xml(name.clone(), child(u, "BaseUnit"))?;
+                units.insert(name, unit);
             }
         }
         let mut variables = Vec::new();

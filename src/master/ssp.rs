@@ -3,7 +3,7 @@
 //! the parameter bindings (`.ssv` files or inline parameter sets), the connections (with an
 //! optional `ssc:LinearTransformation`), the `ssd:Units`, and the default experiment.
 
-use super::units::{Dims, Unit, BASE};
+use super::units::Unit;
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -211,18 +211,7 @@ fn kid<'a, 'i>(n: roxmltree::Node<'a, 'i>, ns: &'a str, tag: &'a str) -> Option<
 
 fn parse_unit(u: roxmltree::Node) -> Result<Unit, String> {
     let name = u.attribute("name").ok_or("an ssc:Unit without a name")?.to_string();
-    let mut dims: Dims = [0; 8];
-    let (mut factor, mut offset) = (1.0, 0.0);
-    if let Some(b) = kid(u, SSC, "BaseUnit") {
-        for (i, base) in BASE.iter().enumerate() {
-            if let Some(e) = b.attribute(*base) {
-                dims[i] = e.trim().parse().map_err(|_| format!("unit {name}: {base}={e:?}"))?;
-            }
-        }
-        factor = num(b, "factor")?.unwrap_or(1.0);
-        offset = num(b, "offset")?.unwrap_or(0.0);
-    }
-    Ok(Unit { name, factor, offset, dims })
+    super::units::unit_from_xml(name, kid(u, SSC, "BaseUnit"))
 }
 
 /// The parameters of an `ssv:ParameterSet` element, in order.

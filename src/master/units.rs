@@ -53,6 +53,28 @@ impl Unit {
 
 const UNITS_TOML: &str = include_str!("../../python/webtension_cosim/units.toml");
 
+/// A unit from XML: `name` and its `<BaseUnit>` element (FMI 2.0's, or SSP's `ssc:BaseUnit`:
+/// the same attributes), absent: dimensionless, factor 1.
+pub fn unit_from_xml(name: String, base: Option<roxmltree::Node>) -> Result<Unit, String> {
+    let mut dims: Dims = [0; 8];
+    let (mut factor, mut offset) = (1.0, 0.0);
+    if let Some(b) = base {
+        for (i, e) in BASE.iter().enumerate() {
+            if let Some(x) = b.attribute(*e) {
+                dims[i] = x.trim().parse().map_err(|_| format!("unit {name}: {e}={x:?} is not an integer"))?;
+            }
+        }
+        let num = |a: &str, default: f64| -> Result<f64, String> {
+            b.attribute(a).map_or(Ok(default), |x| {
+                x.trim().parse().map_err(|_| format!("unit {name}: {a}={x:?} is not a number"))
+            })
+        };
+        factor = num("factor", 1.0)?;
+        offset = num("offset", 0.0)?;
+    }
+    Ok(Unit { name, factor, offset, dims })
+}
+
 /// Every unit of units.toml by name.
 pub fn table() -> &'static BTreeMap<String, Unit> {
     static TABLE: OnceLock<BTreeMap<String, Unit>> = OnceLock::new();
