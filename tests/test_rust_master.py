@@ -112,10 +112,12 @@ def test_a_stop_time_off_the_grid_ends_with_a_shorter_step(rust_master, ssp_file
 
 
 def _libpython() -> str | None:
-    name = sysconfig.get_config_var("LDLIBRARY") or ""
+    """The shared libpython of this interpreter (its soname first), if it has one."""
+    names = [sysconfig.get_config_var(v) for v in ("INSTSONAME", "LDLIBRARY")]
     for d in (sysconfig.get_config_var("LIBDIR"), "/usr/lib/x86_64-linux-gnu"):
-        if d and name and (Path(d) / name).exists():
-            return str(Path(d) / name)
+        for name in names:
+            if d and name and name.endswith((".so", ".so.1.0")) and (Path(d) / name).exists():
+                return str(Path(d) / name)
     return None
 
 

@@ -51,7 +51,7 @@ pub struct SweepArgs {
     /// Communication step [default: the study file or 1 ms].
     #[arg(long)]
     pub step: Option<String>,
-    /// Trajectories to keep per run (comma-separated), in <out>.trajectories/.
+    /// Trajectories to keep per run (comma-separated), in OUT.trajectories/.
     #[arg(long)]
     pub record: Option<String>,
     /// Result table, .parquet.
@@ -72,10 +72,10 @@ pub struct SweepArgs {
     /// No progress bar (it is off anyway when stderr is not a terminal).
     #[arg(long)]
     pub quiet: bool,
-    /// The plant FMU [default: <dist>/WebPlant.fmu].
+    /// The plant FMU [default: DIST/WebPlant.fmu].
     #[arg(long)]
     pub plant: Option<PathBuf>,
-    /// The controller FMU [default: <dist>/TensionController.fmu].
+    /// The controller FMU [default: DIST/TensionController.fmu].
     #[arg(long)]
     pub controller: Option<PathBuf>,
     /// Folder of the FMUs [default: $WEBTENSION_DIST or dist/].
