@@ -285,6 +285,7 @@ def test_an_algebraic_loop_is_refused_naming_it(rust_master, ssp_file, py_plant_
         (["--stop", "3 kgf"], "unit 'kgf'"),
         (["--out", "x.txt"], ".csv or a .parquet"),
         (["--fmu", "robot=x.fmu"], "no component 'robot'"),
+        (["--map", "vendor_roll.map.toml"], "mapping files are not supported by the Rust master"),
     ],
 )
 def test_bad_input_is_refused_with_exit_code_2(rust_master, ssp_file, args, message):

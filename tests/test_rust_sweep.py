@@ -157,6 +157,12 @@ def test_bad_input_is_refused_before_any_run_naming_the_axis_and_the_value(rust_
     assert not out.exists() and not Path(str(out) + ".parts").exists()
 
 
+def test_a_mapping_file_is_refused_with_a_clear_message(rust_master, fmus, tmp_path):  # noqa: F811
+    r = rust_sweep(rust_master, fmus, tmp_path / "m.parquet", "--map", "vendor_roll.map.toml")
+    assert r.returncode == 2
+    assert "mapping files are not supported by the Rust master" in r.stderr and "webtension-cosim" in r.stderr
+
+
 def test_a_study_file_runs_as_in_python(rust_master, fmus, tmp_path):  # noqa: F811
     """A TOML study with a sampled axis (Latin hypercube) and an Integer axis: the same runs."""
     from webtension_cosim.spec import load_study

@@ -29,6 +29,10 @@ pub struct RunArgs {
     /// (for FMUs that declare no output dependencies).
     #[arg(long = "assume-no-feedthrough", value_name = "INSTANCE")]
     pub no_feedthrough: Vec<String>,
+    /// A plant mapping file (docs/plant-contract.md): not supported by the Rust master (refused,
+    /// with a message; couple such a plant with `webtension-cosim run --map`).
+    #[arg(long = "map", value_name = "MAP.toml")]
+    pub map: Option<PathBuf>,
     /// A shared library to load into the process first, its symbols global (RTLD_GLOBAL):
     /// e.g. the libpython that a pythonfmu FMU's binary expects its host to have loaded.
     #[arg(long, value_name = "LIBRARY")]
@@ -94,6 +98,12 @@ impl RunArgs {
 
 /// Runs `webtension run`.
 pub fn run(args: &RunArgs) -> Result<(), String> {
+    if let Some(m) = &args.map {
+        return Err(format!(
+            "--map {}: plant mapping files are not supported by the Rust master; couple this plant with `webtension-cosim run --map`, or give its names and units to the SSP's connections",
+            m.display()
+        ));
+    }
     let stop = args.stop.as_deref().map(|s| seconds("--stop", s)).transpose()?;
     let step = args.step.as_deref().map(|s| seconds("--step", s)).transpose()?;
     if let Some(out) = &args.out {
