@@ -216,6 +216,9 @@ pub struct System {
     record: Vec<(usize, usize)>,
     record_names: Vec<String>,
     time: f64,
+    /// The grid of communication points: t0 + k h, k counted from t0 (master.py's clock), so
+    /// that a run in pieces meets the same floating-point times as a run in one piece.
+    clock: (f64, u64, Option<f64>),
     /// Seconds spent inside the FMI calls of the step loop, when profiling.
     pub fmu_seconds: f64,
 }
@@ -264,6 +267,7 @@ impl System {
             record: Vec::new(),
             record_names: Vec::new(),
             time: 0.0,
+            clock: (0.0, 0, None),
             fmu_seconds: 0.0,
         })
     }
@@ -390,6 +394,7 @@ impl System {
             comp.initialized = true;
         }
         self.time = start_time;
+        self.clock = (start_time, 0, None);
         Ok(())
     }
 
@@ -442,11 +447,14 @@ impl System {
         if step_size.is_nan() || step_size <= 0.0 || !step_size.is_finite() {
             return Err(format!("the communication step must be positive, got {step_size}"));
         }
-        let t0 = self.time;
-        let n_float = (stop_time - t0) / step_size;
+        let n_float = (stop_time - self.time) / step_size;
         if n_float < -1e-6 || !n_float.is_finite() {
-            return Err(format!("stop time {stop_time} s is before the current time {t0} s"));
+            return Err(format!("stop time {stop_time} s is before the current time {} s", self.time));
         }
+        if self.clock.2 != Some(step_size) {
+            self.clock = (self.time, 0, Some(step_size));
+        }
+        let (t0, k0) = (self.clock.0, self.clock.1 as f64);
         let mut n = n_float.round() as usize;
         let mut last: Option<f64> = None;
         if (n as f64 - n_float).abs() > 1e-6 {
@@ -458,7 +466,7 @@ impl System {
         let mut data = vec![0.0; (n + 1) * width];
         let order = self.order.clone();
         for k in 0..=n {
-            let t = if last.is_some() && k == n { stop_time } else { t0 + k as f64 * step_size };
+            let t = if last.is_some() && k == n { stop_time } else { t0 + (k0 + k as f64) * step_size };
             self.exchange(t, profile)?;
             let row = &mut data[k * width..(k + 1) * width];
             row[0] = t;
@@ -469,7 +477,7 @@ impl System {
                 break;
             }
             let h = match last {
-                Some(stop) if k + 1 == n => stop - (t0 + k as f64 * step_size),
+                Some(stop) if k + 1 == n => stop - (t0 + (k0 + k as f64) * step_size),
                 _ => step_size,
             };
             for &c in &order {
@@ -484,7 +492,13 @@ impl System {
                 }
             }
         }
-        self.time = if last.is_some() { stop_time } else { t0 + n as f64 * step_size };
+        if last.is_some() {
+            self.time = stop_time;
+            self.clock = (stop_time, 0, None);
+        } else {
+            self.clock.1 += n as u64;
+            self.time = t0 + self.clock.1 as f64 * step_size;
+        }
         let mut names = vec!["time".to_string()];
         names.extend(self.record_names.iter().cloned());
         Ok(Trajectory { names, data })
