@@ -29,8 +29,9 @@ pub struct RunArgs {
     /// (for FMUs that declare no output dependencies).
     #[arg(long = "assume-no-feedthrough", value_name = "INSTANCE")]
     pub no_feedthrough: Vec<String>,
-    /// A plant mapping file (docs/plant-contract.md): not supported by the Rust master (refused,
-    /// with a message; couple such a plant with `webtension-cosim run --map`).
+    /// A plant mapping file (docs/plant-contract.md): the instance `plant` is a third-party roll
+    /// model whose names and units it gives; the plant's variables are then named by their
+    /// contract names (connections, --set, --record) and their values are in SI.
     #[arg(long = "map", value_name = "MAP.toml")]
     pub map: Option<PathBuf>,
     /// A shared library to load into the process first, its symbols global (RTLD_GLOBAL):
@@ -92,18 +93,13 @@ impl RunArgs {
             no_feedthrough: self.no_feedthrough.clone(),
             sets,
             preload: self.preload.clone(),
+            map: self.map.clone(),
         })
     }
 }
 
 /// Runs `webtension run`.
 pub fn run(args: &RunArgs) -> Result<(), String> {
-    if let Some(m) = &args.map {
-        return Err(format!(
-            "--map {}: plant mapping files are not supported by the Rust master; couple this plant with `webtension-cosim run --map`, or give its names and units to the SSP's connections",
-            m.display()
-        ));
-    }
     let stop = args.stop.as_deref().map(|s| seconds("--stop", s)).transpose()?;
     let step = args.step.as_deref().map(|s| seconds("--step", s)).transpose()?;
     if let Some(out) = &args.out {
@@ -130,7 +126,10 @@ pub fn run(args: &RunArgs) -> Result<(), String> {
             .components
             .iter()
             .flat_map(|c| {
-                c.md.variables.iter().filter(|v| v.causality == "output").map(move |v| format!("{}.{}", c.name, v.name))
+                c.md.variables
+                    .iter()
+                    .filter(|v| v.causality == "output")
+                    .map(move |v| format!("{}.{}", c.name, c.seen_as(&v.name)))
             })
             .collect(),
     };

@@ -7,6 +7,7 @@
 //! * [`units`]: unit strings ("0.5 kgf") from the units.toml the Python package reads.
 //! * [`system`]: the coupled system and its step loop (the Gauss-Seidel order of the FMPy
 //!   harness, `python/webtension_cosim/master.py`, call for call).
+//! * [`mapping`]: plant mapping files (docs/plant-contract.md) and the coupling of a mapped plant.
 //! * [`setup`]: an SSP (or `--fmu` FMUs) with overrides turned into a [`system::System`] and
 //!   its start values, unit conversions on connections checked before any run.
 //! * [`output`]: trajectories as CSV or Parquet.
@@ -15,6 +16,7 @@
 
 pub mod cli;
 pub mod log;
+pub mod mapping;
 pub mod md;
 pub mod metrics;
 pub mod output;

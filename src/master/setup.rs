@@ -25,6 +25,18 @@ pub struct Options {
     pub sets: Vec<(String, String)>,
     /// Shared libraries to load first with RTLD_GLOBAL (`--preload`).
     pub preload: Vec<PathBuf>,
+    /// A plant mapping file (`--map`): the instance `plant` coupled through it.
+    pub map: Option<PathBuf>,
+}
+
+/// The coupling of the instance `plant` through the mapping file `map` (every problem found,
+/// each naming the variable, as `webtension-cosim` refuses them).
+pub fn plant_coupling(plant: &Component, map: &std::path::Path) -> Result<super::mapping::Coupling, String> {
+    let fail = |problems: Vec<String>| {
+        problems.iter().map(|p| format!("plant {}: {p}", plant.path.display())).collect::<Vec<_>>().join("\n")
+    };
+    let mapping = super::mapping::load_mapping(map).map_err(fail)?;
+    super::mapping::couple(&plant.md, &mapping).map_err(fail)
 }
 
 /// Loads `lib` into the process for good, its symbols global (the libpython that a
@@ -79,19 +91,20 @@ fn find_unit(name: &str, ssd: &BTreeMap<String, Unit>, md: &ModelDescription) ->
 }
 
 /// The base SI value a factor ("1.2x") applies to: the bound value, else the FMU's start.
-fn base_si(md: &ModelDescription, v: &Variable, bound: Option<&Value>) -> Option<f64> {
+fn base_si(declared: Option<&Unit>, v: &Variable, bound: Option<&Value>) -> Option<f64> {
     let x = match bound {
         Some(Value::Real(x)) => *x,
         Some(_) => return None,
         None => v.start.as_ref()?.trim().parse().ok()?,
     };
-    Some(md.declared_unit(v).map(|u| u.to_si(x)).unwrap_or(x))
+    Some(declared.map(|u| u.to_si(x)).unwrap_or(x))
 }
 
-/// The value `text` ("0.5 kgf", "1.2x", "true", "3") for `comp.var`, typed and in the FMU's
-/// declared unit; `bound` is the value bound so far (the base of a factor).
+/// The value `text` ("0.5 kgf", "1.2x", "true", "3") for `comp.var` (a contract name of a
+/// mapped plant: its model variable), typed and in the FMU's declared unit; `bound` is the
+/// value bound so far (the base of a factor).
 pub fn typed_value(comp: &Component, var: &str, text: &str, bound: Option<&Value>) -> Result<Value, String> {
-    let v = comp.variable(var)?;
+    let (v, alias) = comp.resolve(var)?;
     let name = format!("{}.{var}", comp.name);
     match v.ty {
         VarType::Boolean => match text.trim().to_ascii_lowercase().as_str() {
@@ -107,9 +120,9 @@ pub fn typed_value(comp: &Component, var: &str, text: &str, bound: Option<&Value
         }
         VarType::String => Ok(Value::String(text.to_string())),
         VarType::Real => {
-            let declared = comp.md.declared_unit(v);
+            let declared = comp.unit_of(v, alias);
             let q = units::parse(text).map_err(|e| format!("{text:?}: {e}"))?;
-            let base = if q.relative { base_si(&comp.md, v, bound) } else { None };
+            let base = if q.relative { base_si(declared.as_ref(), v, bound) } else { None };
             let si = units::si_value(&q, declared.as_ref(), base).map_err(|e| format!("{text:?}: {e}"))?;
             if !si.is_finite() {
                 return Err(format!("{text:?}: not a finite number"));
@@ -142,14 +155,16 @@ fn param_value(
     name: &str,
     p: &ParamValue,
 ) -> Result<Value, String> {
-    let v = comp.variable(name)?;
+    let (v, alias) = comp.resolve(name)?;
     let mismatch = || format!("{} = {p:?}: {}.{name} is {}", name, comp.name, v.ty.name());
     Ok(match (p, v.ty) {
+        // a contract variable of a mapped plant: a value without a unit is in the contract's SI unit
+        (ParamValue::Real(x, None), VarType::Real) => Value::Real(alias.map(|a| a.as_unit().from_si(*x)).unwrap_or(*x)),
         (ParamValue::Real(x, unit), VarType::Real) => match unit {
             None => Value::Real(*x),
             Some(u) => {
                 let from = find_unit(u, ssd_units, &comp.md).ok_or_else(|| format!("{name}: unknown unit {u:?}"))?;
-                match comp.md.declared_unit(v) {
+                match comp.unit_of(v, alias) {
                     Some(to) if to.name == from.name => Value::Real(*x),
                     Some(to) if !to.fits(&from) => {
                         return Err(format!("{name}: unit {u:?} does not fit the FMU's {:?}", to.name));
@@ -205,6 +220,27 @@ fn conversion(
     }
 }
 
+/// A connection's conversion with the aliases of its ends (a mapped plant's variables): the
+/// source's value to SI (`x * factor + offset`), then into the destination's variable
+/// (`(x - offset) / factor`), each stage skipped when there is none, as master.py converts.
+/// `units` is the conversion of the connectors' units, the aliases' values taken in SI.
+fn through_aliases(
+    label: &str,
+    units: Conversion,
+    src: Option<(f64, f64)>,
+    dst: Option<(f64, f64)>,
+) -> Result<Conversion, String> {
+    if src.is_none() && dst.is_none() {
+        return Ok(units);
+    }
+    if !units.is_identity() {
+        return Err(format!(
+            "connection {label}: a unit conversion of the SSP's connectors on a variable that the plant's mapping converts: give the connectors the contract's units"
+        ));
+    }
+    Ok(Conversion { to_base: src, from_base: dst })
+}
+
 /// The system of `opts`, checked.
 pub fn prepare(opts: &Options) -> Result<Prepared, String> {
     super::log::install();
@@ -248,7 +284,19 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         }
         let mut c = Component::open(name, path)?;
         c.no_feedthrough = opts.no_feedthrough.contains(name);
+        if let Some(map) = opts.map.as_ref().filter(|_| name == "plant") {
+            c.aliases = plant_coupling(&c, map)?;
+        }
         components.push(c);
+    }
+    if let Some(map) = &opts.map {
+        if !components.iter().any(|c| c.name == "plant") {
+            return Err(format!(
+                "--map {}: the mapping file is for the instance 'plant', and there is none (instances: {})",
+                map.display(),
+                components.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+            ));
+        }
     }
     for n in &opts.no_feedthrough {
         if !fmus.iter().any(|f| &f.0 == n) {
@@ -268,7 +316,14 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
             Some(u) => find_unit(&u, &structure.units, &comp.md).map(Some).ok_or_else(|| {
                 format!("connection {label}: unknown unit '{u}' (not in the SSD's ssd:Units, the FMU's UnitDefinitions or units.toml)")
             }),
-            None => Ok(comp.md.variable(var).and_then(|v| comp.md.declared_unit(v))),
+            None => Ok(comp.resolve(var).ok().and_then(|(v, a)| comp.unit_of(v, a))),
+        }
+    };
+    // a connector of a mapped plant: the model's variable and the alias's conversion to SI
+    let end = |c: usize, var: &str| -> (String, Option<(f64, f64)>) {
+        match components[c].aliases.get(var) {
+            Some(a) => (a.name.clone(), a.converts().then_some((a.factor, a.offset))),
+            None => (var.to_string(), None),
         }
     };
     for c in &structure.connections {
@@ -276,12 +331,14 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         let s = index(&c.start_element, &format!("connection {label}"))?;
         let d = index(&c.end_element, &format!("connection {label}"))?;
         for (i, var) in [(s, &c.start_connector), (d, &c.end_connector)] {
-            components[i].variable(var).map_err(|e| format!("connection {label}: {e}"))?;
+            components[i].resolve(var).map_err(|e| format!("connection {label}: {e}"))?;
         }
         let su = connector_unit(s, &c.start_connector, &label)?;
         let du = connector_unit(d, &c.end_connector, &label)?;
-        let conversion = conversion(&label, c.transformation.as_ref(), su, du)?;
-        links.push(Link { src: (s, c.start_connector.clone()), dst: (d, c.end_connector.clone()), conversion, label });
+        let (sv, sa) = end(s, &c.start_connector);
+        let (dv, da) = end(d, &c.end_connector);
+        let conversion = through_aliases(&label, conversion(&label, c.transformation.as_ref(), su, du)?, sa, da)?;
+        links.push(Link { src: (s, sv), dst: (d, dv), conversion, label });
     }
     for (a, b) in &opts.connect {
         let label = format!("{a} -> {b}");
@@ -289,14 +346,19 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
             let (inst, var) =
                 x.split_once('.').ok_or_else(|| format!("--connect {label}: {x:?} is not <instance>.<variable>"))?;
             let i = index(inst, &format!("--connect {label}"))?;
-            components[i].variable(var).map_err(|e| format!("--connect {label}: {e}"))?;
+            components[i].resolve(var).map_err(|e| format!("--connect {label}: {e}"))?;
             Ok((i, var.to_string()))
         };
         let (src, dst) = (parse(a)?, parse(b)?);
-        let su = components[src.0].md.variable(&src.1).and_then(|v| components[src.0].md.declared_unit(v));
-        let du = components[dst.0].md.variable(&dst.1).and_then(|v| components[dst.0].md.declared_unit(v));
-        let conversion = conversion(&label, None, su, du)?;
-        links.push(Link { src, dst, conversion, label });
+        let unit = |(c, var): &(usize, String)| {
+            let comp = &components[*c];
+            comp.resolve(var).ok().and_then(|(v, a)| comp.unit_of(v, a))
+        };
+        let (su, du) = (unit(&src), unit(&dst));
+        let (sv, sa) = end(src.0, &src.1);
+        let (dv, da) = end(dst.0, &dst.1);
+        let conversion = through_aliases(&label, conversion(&label, None, su, du)?, sa, da)?;
+        links.push(Link { src: (src.0, sv), dst: (dst.0, dv), conversion, label });
     }
 
     // start values: the parameter bindings, then --set (the last for a name wins)
@@ -306,7 +368,8 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         for (name, p) in &sc.parameters {
             let v = param_value(&components[i], &structure.units, name, p)
                 .map_err(|e| format!("{}: parameter {e}", sc.name))?;
-            upsert(&mut start[i], name, v);
+            let var = components[i].resolve(name).map(|(v, _)| v.name.clone()).unwrap_or_else(|_| name.clone());
+            upsert(&mut start[i], &var, v);
         }
     }
     let connected: Vec<(usize, &str)> = links.iter().map(|l| (l.dst.0, l.dst.1.as_str())).collect();
@@ -316,19 +379,20 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
             .ok_or_else(|| format!("--set {name}={text}: {name:?} is not <instance>.<variable>"))?;
         let i = index(inst, &format!("--set {name}"))?;
         let comp = &components[i];
-        let v = comp.variable(var).map_err(|e| format!("--set {name}: {e}"))?;
+        let (v, _) = comp.resolve(var).map_err(|e| format!("--set {name}: {e}"))?;
         if !(v.causality == "parameter" || v.causality == "input") || v.variability == "constant" {
             return Err(format!(
                 "--set {name}: {name} is {} {}; only parameters and inputs can be set",
                 v.variability, v.causality
             ));
         }
-        if connected.contains(&(i, var)) {
+        if connected.contains(&(i, v.name.as_str())) {
             return Err(format!("--set {name}: {name} is a connected input; the connection sets it"));
         }
-        let bound = start[i].iter().find(|(n, _)| n == var).map(|(_, v)| v);
+        let bound = start[i].iter().find(|(n, _)| *n == v.name).map(|(_, v)| v);
         let value = typed_value(comp, var, text, bound).map_err(|e| format!("--set {name}={text}: {e}"))?;
-        upsert(&mut start[i], var, value);
+        let model_name = v.name.clone();
+        upsert(&mut start[i], &model_name, value);
     }
     let system = System::new(components, links)?;
     Ok(Prepared {

@@ -13,6 +13,7 @@
 //! takes its step (`fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = false)`), in order.
 //! Value references are resolved and buffers allocated once, before the first step.
 
+use super::mapping::{Alias, Coupling};
 use super::md::{ModelDescription, VarType, Variable};
 use super::units::Unit;
 use fmi::fmi2::import::Fmi2Import;
@@ -35,6 +36,9 @@ pub struct Component {
     pub md: ModelDescription,
     /// Outputs taken as free of every input (`--assume-no-feedthrough`).
     pub no_feedthrough: bool,
+    /// Contract name -> the model's variable and its conversion to SI (a plant mapping file,
+    /// [`super::mapping`]): wherever such a name is used, the alias is meant.
+    pub aliases: Coupling,
     // (instance before import: dropped first)
     instance: Option<InstanceCS>,
     import: Option<Fmi2Import>,
@@ -64,6 +68,7 @@ impl Component {
             path: path.into(),
             md,
             no_feedthrough: false,
+            aliases: Coupling::new(),
             instance: None,
             import: None,
             initialized: false,
@@ -73,6 +78,30 @@ impl Component {
     /// The variable `var`, or an error naming the FMU.
     pub fn variable(&self, var: &str) -> Result<&Variable, Error> {
         self.md.variable(var).ok_or_else(|| format!("{} ({}) has no variable '{var}'", self.name, self.md.model_name))
+    }
+
+    /// The variable behind `name` (an alias of [`Component::aliases`] or the model's own name)
+    /// and the alias, if it is one.
+    pub fn resolve(&self, name: &str) -> Result<(&Variable, Option<&Alias>), Error> {
+        match self.aliases.get(name) {
+            Some(a) => Ok((self.variable(&a.name)?, Some(a))),
+            None => Ok((self.variable(name)?, None)),
+        }
+    }
+
+    /// The unit of the values of `v` as seen through `alias` (the alias's conversion), else
+    /// the unit the model description declares for it.
+    pub fn unit_of(&self, v: &Variable, alias: Option<&Alias>) -> Option<Unit> {
+        match alias {
+            Some(a) => Some(a.as_unit()),
+            None => self.md.declared_unit(v),
+        }
+    }
+
+    /// The name under which the model's variable `var` is seen (its contract name if an alias
+    /// renames it).
+    pub fn seen_as<'a>(&'a self, var: &'a str) -> &'a str {
+        self.aliases.iter().find(|(_, a)| a.name == var).map(|(c, _)| c.as_str()).unwrap_or(var)
     }
 
     fn feeds_through(&self, input: &str) -> bool {
@@ -214,6 +243,8 @@ pub struct System {
     pub order: Vec<usize>,
     plans: Vec<Plan>,
     record: Vec<(usize, usize)>,
+    /// Per recorded name: the conversion of an alias (factor, offset), applied as master.py does.
+    record_conv: Vec<Option<(f64, f64)>>,
     record_names: Vec<String>,
     time: f64,
     /// The grid of communication points: t0 + k h, k counted from t0 (master.py's clock), so
@@ -265,6 +296,7 @@ impl System {
             order,
             plans: Vec::new(),
             record: Vec::new(),
+            record_conv: Vec::new(),
             record_names: Vec::new(),
             time: 0.0,
             clock: (0.0, 0, None),
@@ -277,19 +309,21 @@ impl System {
         self.components.iter().position(|c| c.name == name)
     }
 
-    /// Checks `instance.variable` names for recording (any Real variable).
-    pub fn check_record(&self, names: &[String]) -> Result<Vec<(usize, String)>, Error> {
+    /// Checks `instance.variable` names for recording (any Real variable): the component, the
+    /// model's variable and the conversion of an alias, if any.
+    pub fn check_record(&self, names: &[String]) -> Result<Vec<(usize, String, Option<(f64, f64)>)>, Error> {
         let mut out = Vec::new();
         for r in names {
             let (inst, var) = split(r).map_err(|e| format!("--record {e}"))?;
             let c = self.index(inst).ok_or_else(|| {
                 format!("--record {r}: no FMU instance '{inst}' (instances: {})", self.instance_names())
             })?;
-            let v = self.components[c].variable(var).map_err(|e| format!("--record {r}: {e}"))?;
+            let (v, alias) = self.components[c].resolve(var).map_err(|e| format!("--record {r}: {e}"))?;
             if v.ty != VarType::Real {
                 return Err(format!("--record {r}: {} is {}; only Real variables can be recorded", r, v.ty.name()));
             }
-            out.push((c, var.to_string()));
+            let conv = alias.filter(|a| a.converts()).map(|a| (a.factor, a.offset));
+            out.push((c, v.name.clone(), conv));
         }
         Ok(out)
     }
@@ -335,7 +369,7 @@ impl System {
             });
         }
         let mut cols = Vec::new();
-        for (c, var) in &rec {
+        for (c, var, _) in &rec {
             let pos = match outs[*c].iter().position(|o| o == var) {
                 Some(p) => p,
                 None => {
@@ -353,6 +387,7 @@ impl System {
         }
         self.plans = plans;
         self.record = cols;
+        self.record_conv = rec.iter().map(|r| r.2).collect();
         self.record_names = record.to_vec();
         Ok(())
     }
@@ -470,8 +505,12 @@ impl System {
             self.exchange(t, profile)?;
             let row = &mut data[k * width..(k + 1) * width];
             row[0] = t;
-            for (j, &(c, i)) in self.record.iter().enumerate() {
-                row[1 + j] = self.plans[c].out_buf[i];
+            for (j, (&(c, i), conv)) in self.record.iter().zip(&self.record_conv).enumerate() {
+                let x = self.plans[c].out_buf[i];
+                row[1 + j] = match conv {
+                    None => x,
+                    Some((f, o)) => x * f + o,
+                };
             }
             if k == n {
                 break;
