@@ -163,6 +163,87 @@ def test_the_pythonfmu_plant_runs_under_the_rust_master(rust_master, ssp_file, c
     assert_bits_equal(table(out), harness, names)
 
 
+def _start_sets(starts: dict) -> list:
+    """--set arguments of scenario_start_values (the connected tension_meas left to the connection)."""
+    sets = []
+    for inst, values in starts.items():
+        for name, value in values.items():
+            if name != "tension_meas":
+                text = str(value).lower() if isinstance(value, bool) else repr(value)
+                sets += ["--set", f"{inst}.{name}={text}"]
+    return sets
+
+
+def test_a_mapped_vendor_plant_gives_the_harness_doubles(
+    rust_master, ssp_file, controller_fmu, vendor_fmu, vendor_map, tmp_path
+):
+    """Case 4 on VendorRoll (kN, rpm, deg, mV, mm, m/min) through vendor_roll.map.toml: the
+    Rust master couples it by contract names, converting on the connections, the start values
+    (--set plant.tension_0 in N reaches web_force_start in kN) and the recorded outputs as
+    master.py does, so every recorded double equals the harness's."""
+    lib = _libpython()
+    if lib is None:
+        pytest.skip("no shared libpython for this interpreter")
+    from webtension_cosim.simulation import plant_coupling, scenario_start_values
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p), PYTHONHOME=sys.base_prefix)
+    out = tmp_path / "vendor.parquet"
+    names = ("plant.tension", "plant.omega_u", "plant.theta_r", "plant.v_r", "plant.R_u", "controller.u_u")
+    starts = scenario_start_values(
+        Scenario("Case4"), vendor_fmu, controller_fmu, plant_coupling(vendor_fmu, vendor_map)
+    )
+    assert "tension_0" in starts["plant"]  # a start value through the mapping
+    args = ["--fmu", f"plant={vendor_fmu}", "--map", vendor_map, "--preload", lib]
+    r = run_rust(rust_master, ssp_file, *_start_sets(starts), *args, "--record", ",".join(names), "--out", out, env=env)
+    assert r.returncode == 0, r.stderr
+    harness = simulate(Scenario("Case4"), vendor_fmu, controller_fmu, record=names, plant_map=vendor_map)
+    assert_bits_equal(table(out), harness, names)
+    assert harness["plant.tension"][0] == pytest.approx(4.903325, rel=1e-15)  # N, not kN
+
+
+def _vendor_map(vendor_map, dest, edit) -> Path:
+    text = Path(vendor_map).read_text()
+    dest.write_text(edit(text))
+    return dest
+
+
+@pytest.mark.parametrize(
+    "edit, python_says",
+    [
+        (
+            lambda t: t.replace('tension = "web_force"', 'tension = "web_forse"'),
+            "tension: the mapping names 'web_forse', but VendorRoll has no variable 'web_forse'",
+        ),
+        (
+            lambda t: t.replace('tension = "web_force"', 'tension = "unwind_radius"').replace(
+                'R_u = "unwind_radius"\n', ""
+            ),
+            "tension (unwind_radius): unit 'mm' (<UnitDefinitions>) is m, expected N (kg m s^-2)",
+        ),
+        (
+            lambda t: t.replace('u_u = "unwind_drive"', 'u_u = { name = "unwind_drive", unit = "furlong" }'),
+            "[variables] u_u: unknown unit 'furlong'",
+        ),
+    ],
+    ids=["no-such-variable", "wrong-dimension", "undefined-unit"],
+)
+def test_a_bad_mapping_is_refused_before_the_run_as_by_python(
+    rust_master, ssp_file, vendor_fmu, vendor_map, tmp_path, edit, python_says
+):
+    """The refusals of the Python checker (contract.couple), with its words, exit code 2."""
+    from webtension_cosim.contract import couple
+    from webtension_cosim.spec import StudyError
+
+    bad = _vendor_map(vendor_map, tmp_path / "bad.map.toml", edit)
+    with pytest.raises(StudyError) as e:
+        couple(vendor_fmu, bad)
+    assert python_says in str(e.value)
+    r = run_rust(rust_master, ssp_file, "--fmu", f"plant={vendor_fmu}", "--map", bad, "--stop", "0.01")
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert python_says in r.stderr, r.stderr
+    assert "panicked" not in r.stderr and "ran " not in r.stdout
+
+
 # ------------------------------------------------------------------ conversions, refusals
 
 
@@ -285,7 +366,7 @@ def test_an_algebraic_loop_is_refused_naming_it(rust_master, ssp_file, py_plant_
         (["--stop", "3 kgf"], "unit 'kgf'"),
         (["--out", "x.txt"], ".csv or a .parquet"),
         (["--fmu", "robot=x.fmu"], "no component 'robot'"),
-        (["--map", "vendor_roll.map.toml"], "mapping files are not supported by the Rust master"),
+        (["--map", "no_such.map.toml"], "no_such.map.toml"),
     ],
 )
 def test_bad_input_is_refused_with_exit_code_2(rust_master, ssp_file, args, message):

@@ -143,17 +143,13 @@ pub fn parse_mapping(text: &str, source: &str) -> Result<Mapping, Vec<String>> {
             }
             toml::Value::Table(t) => t,
             _ => {
-                problems.push(format!(
-                    "{label}: give the model's name (\"name\") or a table {{ name = ..., unit = ... }}"
-                ));
+                problems
+                    .push(format!("{label}: give the model's name (\"name\") or a table {{ name = ..., unit = ... }}"));
                 continue;
             }
         };
-        let extra: Vec<&str> = table
-            .keys()
-            .map(|k| k.as_str())
-            .filter(|k| !["name", "unit", "factor", "offset"].contains(k))
-            .collect();
+        let extra: Vec<&str> =
+            table.keys().map(|k| k.as_str()).filter(|k| !["name", "unit", "factor", "offset"].contains(k)).collect();
         if !extra.is_empty() {
             problems.push(format!("{label}: unknown key(s) {} (known: name, unit, factor, offset)", extra.join(", ")));
         }
@@ -272,7 +268,8 @@ pub fn couple(md: &ModelDescription, mapping: &Mapping) -> Result<Coupling, Vec<
             continue;
         };
         let label = if name == t.name { t.name.to_string() } else { format!("{} ({name})", t.name) };
-        let causalities: &[&str] = if t.kind == "parameter" { &["fixed", "tunable"] } else { &["continuous", "discrete"] };
+        let causalities: &[&str] =
+            if t.kind == "parameter" { &["fixed", "tunable"] } else { &["continuous", "discrete"] };
         let mut bad = Vec::new();
         if v.ty != VarType::Real {
             bad.push(format!("is {}, expected Real", v.ty.name()));
@@ -325,7 +322,9 @@ pub fn couple(md: &ModelDescription, mapping: &Mapping) -> Result<Coupling, Vec<
             (None, None, Some(g)) => {
                 (units::unit(g).expect("checked").clone(), format!("'{g}' (units.toml, named by the mapping)"))
             }
-            (None, None, None) => (Unit { name: t.unit.into(), factor: 1.0, offset: 0.0, dims: ours.dims }, String::new()),
+            (None, None, None) => {
+                (Unit { name: t.unit.into(), factor: 1.0, offset: 0.0, dims: ours.dims }, String::new())
+            }
         };
         if u.dims != ours.dims {
             problems.push(format!(
