@@ -233,6 +233,9 @@ impl Trajectory {
     }
 }
 
+/// A recorded name: its component, the model's variable, the conversion of an alias.
+pub type Recorded = (usize, String, Option<(f64, f64)>);
+
 /// The coupled system.
 pub struct System {
     /// The components, in the system's order.
@@ -311,7 +314,7 @@ impl System {
 
     /// Checks `instance.variable` names for recording (any Real variable): the component, the
     /// model's variable and the conversion of an alias, if any.
-    pub fn check_record(&self, names: &[String]) -> Result<Vec<(usize, String, Option<(f64, f64)>)>, Error> {
+    pub fn check_record(&self, names: &[String]) -> Result<Vec<Recorded>, Error> {
         let mut out = Vec::new();
         for r in names {
             let (inst, var) = split(r).map_err(|e| format!("--record {e}"))?;
