@@ -157,10 +157,37 @@ def test_bad_input_is_refused_before_any_run_naming_the_axis_and_the_value(rust_
     assert not out.exists() and not Path(str(out) + ".parts").exists()
 
 
-def test_a_mapping_file_is_refused_with_a_clear_message(rust_master, fmus, tmp_path):  # noqa: F811
-    r = rust_sweep(rust_master, fmus, tmp_path / "m.parquet", "--map", "vendor_roll.map.toml")
-    assert r.returncode == 2
-    assert "mapping files are not supported by the Rust master" in r.stderr and "webtension-cosim" in r.stderr
+def test_a_mapped_plant_sweeps_as_in_python(rust_master, fmus, vendor_fmu, vendor_map, tmp_path):  # noqa: F811
+    """--map on VendorRoll (kN, rpm, mV, ...): the run ids of the Python plan (with the coupling
+    in their documents) and, row for row, the metrics of `webtension-cosim sweep --map`; a plant
+    parameter axis by its contract name (plant.C_u is VendorRoll's unwind_coulomb)."""
+    import os
+    import sys
+
+    from test_rust_master import _libpython
+
+    lib = _libpython()
+    if lib is None:
+        pytest.skip("no shared libpython for this interpreter")
+    sets = ["controller.tension_ref=0.3 kgf,0.5 kgf", "plant.C_u=0.9x,1.1x"]
+    study = study_from_cli("Case4", sets, stop_time=STOP)
+    py_out, rs_out = tmp_path / "py.parquet", tmp_path / "rs.parquet"
+    ref = sweep(
+        study, py_out, workers=1, plant=vendor_fmu, controller=fmus[1], plant_map=vendor_map, progress=False, log=print
+    ).to_pylist()
+    assert len(ref) == 4 and all(r["status"] == "ok" for r in ref), ref
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p), PYTHONHOME=sys.base_prefix)
+    args = ["--set", sets[0], "--set", sets[1], "--stop", f"{STOP} s", "--plant", vendor_fmu, "--map", vendor_map]
+    cmd = [rust_master, "sweep", *args, "--preload", lib, "--out", str(rs_out), "--quiet", "--threads", "1"]
+    r = subprocess.run([*cmd, "--dist", str(Path(fmus[0]).parent)], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    ours = rows(rs_out)
+    assert [x["run_id"] for x in ours] == [x["run_id"] for x in ref]
+    for a, b in zip(ours, ref):
+        assert a["status"] == "ok" and a["error"] is None, a
+        for c in ("controller.tension_ref", "plant.C_u", *COLUMNS):
+            assert same(a[c], b[c]), (c, a[c], b[c])
+    assert 1.0 < ours[0]["final_tension"] < 5.0  # N (not kN): through the mapping, 2 s into the 2.94 N step
 
 
 def test_a_study_file_runs_as_in_python(rust_master, fmus, tmp_path):  # noqa: F811

@@ -347,6 +347,56 @@ pub fn couple(md: &ModelDescription, mapping: &Mapping) -> Result<Coupling, Vec<
     }
 }
 
+/// The model description as a study sees a mapped plant (contract.py's `Coupling.view`): the
+/// aliased variables by contract name, in the contract's SI units, their start, min and max
+/// converted (`x * factor + offset`); the model's own names of them hidden.
+pub fn view(md: &ModelDescription, coupling: &Coupling) -> ModelDescription {
+    if coupling.is_empty() {
+        return md.clone();
+    }
+    let mut out = md.clone();
+    let hidden: Vec<&str> = coupling.values().map(|a| a.name.as_str()).collect();
+    out.variables.retain(|v| !hidden.contains(&v.name.as_str()));
+    for (contract, a) in coupling {
+        let Some(v) = md.variable(&a.name) else { continue };
+        let si = |x: f64| x * a.factor + a.offset;
+        let (lo, hi) = if a.factor > 0.0 { (v.min.map(si), v.max.map(si)) } else { (v.max.map(si), v.min.map(si)) };
+        let start = v.start.as_ref().map(|s| match s.trim().parse::<f64>() {
+            Ok(x) => format!("{:?}", si(x)),
+            Err(_) => s.clone(),
+        });
+        let mut w = v.clone();
+        w.name = contract.clone();
+        w.unit = Some(a.unit.to_string());
+        w.start = start;
+        w.min = lo;
+        w.max = hi;
+        out.variables.push(w);
+        out.units.insert(a.unit.to_string(), units::unit(a.unit).expect("contract units are in units.toml").clone());
+    }
+    out
+}
+
+/// The plant's entry of a run document's `coupling` (docs/studies.md, "Run ids"):
+/// `{"<contract>":{"factor":"<hex>","name":"<model's>","offset":"<hex>"},...}`, keys sorted.
+pub fn canonical(coupling: &Coupling) -> String {
+    let hex = |x: f64| format!("{:016x}", x.to_bits());
+    let json = |s: &str| serde_json::to_string(s).expect("a string serialises");
+    let items: Vec<String> = coupling
+        .iter()
+        .map(|(c, a)| {
+            format!(
+                "{}:{{\"factor\":\"{}\",\"name\":{},\"offset\":\"{}\"}}",
+                json(c),
+                hex(a.factor),
+                json(&a.name),
+                hex(a.offset)
+            )
+        })
+        .collect();
+    format!("{{{}}}", items.join(","))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -204,7 +204,7 @@ pub struct Study {
     pub plant: Option<PathBuf>,
     /// See `plant`.
     pub controller: Option<PathBuf>,
-    /// A mapping file (not supported by the Rust master: refused when the study runs).
+    /// A mapping file: the plant coupled through it (docs/plant-contract.md).
     pub plant_map: Option<PathBuf>,
     /// Take the plant's outputs as free of its inputs.
     pub assume_no_feedthrough: bool,
@@ -495,6 +495,8 @@ pub struct Infos<'a> {
     pub plant: &'a ModelDescription,
     /// TensionController.
     pub controller: &'a ModelDescription,
+    /// The plant's coupling through a mapping file (empty: the plant as it is); run ids include it.
+    pub coupling: &'a super::mapping::Coupling,
 }
 
 impl Infos<'_> {
@@ -916,7 +918,7 @@ pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
                 let mut values: Vec<(String, Val)> =
                     fixed.iter().filter(|(k, _)| !axes.iter().any(|(a, _)| a == k)).cloned().collect();
                 values.extend(axes.iter().cloned());
-                let rid = run_id(&study.case, &values, study.stop_time, study.step_size, &guids);
+                let rid = run_id(&study.case, &values, study.stop_time, study.step_size, &guids, infos.coupling);
                 if !ids.insert(rid.clone()) {
                     continue;
                 }
@@ -955,13 +957,15 @@ fn json_str(s: &str) -> String {
 }
 
 /// The canonical document a run id is the hash of (docs/studies.md, "Run ids"): compact JSON,
-/// keys sorted, reals as the hex of their bits.
+/// keys sorted, reals as the hex of their bits; `coupling`: the plant's renamings and
+/// conversions through a mapping file (left out when there are none).
 pub fn run_document(
     case: &str,
     values: &[(String, Val)],
     stop_time: f64,
     step_size: f64,
     guids: &[(&str, &str)],
+    coupling: &super::mapping::Coupling,
 ) -> String {
     let mut fm: Vec<&(&str, &str)> = guids.iter().collect();
     fm.sort();
@@ -979,8 +983,13 @@ pub fn run_document(
             format!("{}:{x}", json_str(k))
         })
         .collect();
+    let coupled = if coupling.is_empty() {
+        String::new()
+    } else {
+        format!("\"coupling\":{{\"plant\":{}}},", super::mapping::canonical(coupling))
+    };
     format!(
-        "{{\"case\":{},\"fmus\":{{{}}},\"format\":{FORMAT},\"step_size\":\"{}\",\"stop_time\":\"{}\",\"values\":{{{}}}}}",
+        "{{\"case\":{},{coupled}\"fmus\":{{{}}},\"format\":{FORMAT},\"step_size\":\"{}\",\"stop_time\":\"{}\",\"values\":{{{}}}}}",
         json_str(case),
         fmus.join(","),
         real_hex(step_size),
@@ -990,8 +999,15 @@ pub fn run_document(
 }
 
 /// The first 16 hex digits of the SHA-256 of the run's canonical document.
-pub fn run_id(case: &str, values: &[(String, Val)], stop_time: f64, step_size: f64, guids: &[(&str, &str)]) -> String {
-    let doc = run_document(case, values, stop_time, step_size, guids);
+pub fn run_id(
+    case: &str,
+    values: &[(String, Val)],
+    stop_time: f64,
+    step_size: f64,
+    guids: &[(&str, &str)],
+    coupling: &super::mapping::Coupling,
+) -> String {
+    let doc = run_document(case, values, stop_time, step_size, guids, coupling);
     let digest = Sha256::digest(doc.as_bytes());
     digest.iter().take(8).map(|b| format!("{b:02x}")).collect()
 }
@@ -1024,6 +1040,7 @@ mod tests {
             10.0,
             1e-3,
             &[("plant", "{a}"), ("controller", "{b}")],
+            &Default::default(),
         );
         assert_eq!(
             doc,

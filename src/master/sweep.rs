@@ -81,7 +81,8 @@ pub struct SweepArgs {
     /// Folder of the FMUs [default: $WEBTENSION_DIST or dist/].
     #[arg(long)]
     pub dist: Option<PathBuf>,
-    /// A plant mapping file: not supported by the Rust master (refused; use webtension-cosim).
+    /// A plant mapping file (docs/plant-contract.md): the plant's names and units as the
+    /// contract's [default: the study's `plant_map`].
     #[arg(long = "map", value_name = "MAP.toml")]
     pub map: Option<PathBuf>,
     /// Take the plant's outputs as free of its inputs (a plant that declares no dependencies).
@@ -167,6 +168,7 @@ struct Settings {
     plant: PathBuf,
     controller: PathBuf,
     no_feedthrough: bool,
+    coupling: super::mapping::Coupling,
     case: String,
     stop_time: f64,
     step_size: f64,
@@ -224,7 +226,7 @@ fn as_f64(v: Option<Val>) -> Option<f64> {
 
 impl Runner {
     fn new(s: Settings, worker: String) -> Result<Self, String> {
-        let plant_md = Component::open("plant", &s.plant)?.md;
+        let plant_md = super::mapping::view(&Component::open("plant", &s.plant)?.md, &s.coupling);
         let controller_md = Component::open("controller", &s.controller)?.md;
         Ok(Runner { s, system: None, plant_md, controller_md, worker })
     }
@@ -232,6 +234,7 @@ impl Runner {
     fn system(&self) -> Result<System, String> {
         let mut plant = Component::open("plant", &self.s.plant)?;
         plant.no_feedthrough = self.s.no_feedthrough;
+        plant.aliases = self.s.coupling.clone();
         let controller = Component::open("controller", &self.s.controller)?;
         let comps = vec![plant, controller];
         let links = study::PLANT_CONTROLLER
@@ -240,10 +243,16 @@ impl Runner {
                 let (si, sv) = a.split_once('.').expect("instance.var");
                 let (di, dv) = b.split_once('.').expect("instance.var");
                 let idx = |n: &str| if n == "plant" { 0 } else { 1 };
+                // a mapped plant's end: the model's variable, its value to SI and back (master.py)
+                let end = |inst: &str, var: &str| match self.s.coupling.get(var).filter(|_| inst == "plant") {
+                    Some(a) => (a.name.clone(), a.converts().then_some((a.factor, a.offset))),
+                    None => (var.to_string(), None),
+                };
+                let ((sv, sc), (dv, dc)) = (end(si, sv), end(di, dv));
                 Link {
-                    src: (idx(si), sv.into()),
-                    dst: (idx(di), dv.into()),
-                    conversion: Default::default(),
+                    src: (idx(si), sv),
+                    dst: (idx(di), dv),
+                    conversion: super::system::Conversion { to_base: sc, from_base: dc },
                     label: format!("{a} -> {b}"),
                 }
             })
@@ -326,7 +335,14 @@ impl Runner {
         let t0 = Instant::now();
         let (plant, controller, t_ref) = self.start_values(run);
         let starts = vec![
-            plant.iter().map(|(n, v)| (n.clone(), si_to_value(&self.plant_md, n, *v))).collect::<Vec<_>>(),
+            plant
+                .iter()
+                .map(|(n, v)| match (self.s.coupling.get(n), v) {
+                    // a contract name of a mapped plant: the model's variable, (x - offset) / factor
+                    (Some(a), Val::Real(x)) => (a.name.clone(), Value::Real(a.as_unit().from_si(*x))),
+                    _ => (n.clone(), si_to_value(&self.plant_md, n, *v)),
+                })
+                .collect::<Vec<_>>(),
             controller.iter().map(|(n, v)| (n.clone(), si_to_value(&self.controller_md, n, *v))).collect::<Vec<_>>(),
         ];
         if self.system.is_none() {
@@ -669,12 +685,6 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
         format!("the study was refused before any run:\n{}", lines.join("\n"))
     };
     let study = study_of(args).map_err(refused)?;
-    if let Some(m) = args.map.as_ref().or(study.plant_map.as_ref()) {
-        return Err(format!(
-            "--map {}: plant mapping files are not supported by the Rust master; run this study with `webtension-cosim sweep --map`",
-            m.display()
-        ));
-    }
     if args.out.extension().and_then(|e| e.to_str()) != Some("parquet") {
         return Err(format!(
             "--out {}: the result table is Parquet; give a name ending in .parquet",
@@ -686,9 +696,14 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
         setup::preload(lib)?;
     }
     let (plant, controller) = fmu_paths(args, &study)?;
-    let pmd = Component::open("plant", &plant)?.md;
+    let plant_component = Component::open("plant", &plant)?;
+    let coupling = match args.map.as_ref().or(study.plant_map.as_ref()) {
+        Some(m) => setup::plant_coupling(&plant_component, m).map_err(|e| refused(StudyError(vec![e])))?,
+        None => super::mapping::Coupling::new(),
+    };
+    let pmd = super::mapping::view(&plant_component.md, &coupling);
     let cmd = Component::open("controller", &controller)?.md;
-    let infos = Infos { plant: &pmd, controller: &cmd };
+    let infos = Infos { plant: &pmd, controller: &cmd, coupling: &coupling };
     let runs = study::plan(&study, &infos).map_err(refused)?;
     if runs.is_empty() {
         return Err(refused(StudyError(vec!["the study has no runs".into()])));
@@ -754,6 +769,7 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
         plant,
         controller,
         no_feedthrough: study.assume_no_feedthrough,
+        coupling: coupling.clone(),
         case: study.case.clone(),
         stop_time: study.stop_time,
         step_size: study.step_size,
