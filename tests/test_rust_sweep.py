@@ -190,6 +190,29 @@ def test_a_mapped_plant_sweeps_as_in_python(rust_master, fmus, vendor_fmu, vendo
     assert 1.0 < ours[0]["final_tension"] < 5.0  # N (not kN): through the mapping, 2 s into the 2.94 N step
 
 
+def test_a_study_files_plant_map_gives_the_python_plan(rust_master, fmus, vendor_fmu, vendor_map, tmp_path):  # noqa: F811
+    """[fmus] plant_map (relative to the study file): the ids of the Python plan through the
+    mapping, a plant axis by contract name in N taken to VendorRoll's kN start."""
+    import shutil
+
+    from webtension_cosim.contract import couple
+    from webtension_cosim.spec import load_study
+
+    shutil.copy(vendor_map, tmp_path / "roll.map.toml")
+    toml = tmp_path / "v.toml"
+    toml.write_text(
+        f'[study]\ncase = "Case4"\n[fmus]\nplant = "{vendor_fmu}"\nplant_map = "roll.map.toml"\n'
+        '[[axis]]\nname = "plant.tension_0"\nvalues = ["0.5 kgf", "4.9 N", "1.1x"]\n'
+    )
+    study = load_study(toml)
+    coupling, _ = couple(vendor_fmu, study.plant_map)
+    runs = plan(study, coupling.view(read_model_info(vendor_fmu)), read_model_info(fmus[1]), coupling)
+    r = rust_sweep(rust_master, fmus, tmp_path / "unused.parquet", toml, "--dry-run")
+    assert r.returncode == 0, r.stderr
+    assert [line.split()[0] for line in r.stdout.splitlines()] == [x.run_id for x in runs]
+    assert len(runs) == 3
+
+
 def test_a_study_file_runs_as_in_python(rust_master, fmus, tmp_path):  # noqa: F811
     """A TOML study with a sampled axis (Latin hypercube) and an Integer axis: the same runs."""
     from webtension_cosim.spec import load_study
