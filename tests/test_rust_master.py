@@ -174,13 +174,15 @@ def _start_sets(starts: dict) -> list:
     return sets
 
 
+@pytest.mark.parametrize("system", ["ssp", "connect"])
 def test_a_mapped_vendor_plant_gives_the_harness_doubles(
-    rust_master, ssp_file, controller_fmu, vendor_fmu, vendor_map, tmp_path
+    rust_master, ssp_file, controller_fmu, vendor_fmu, vendor_map, tmp_path, system
 ):
     """Case 4 on VendorRoll (kN, rpm, deg, mV, mm, m/min) through vendor_roll.map.toml: the
     Rust master couples it by contract names, converting on the connections, the start values
     (--set plant.tension_0 in N reaches web_force_start in kN) and the recorded outputs as
-    master.py does, so every recorded double equals the harness's."""
+    master.py does, so every recorded double equals the harness's.  ``system``: the SSP's
+    connections (its plant connectors in the contract's units), or --fmu and --connect alone."""
     lib = _libpython()
     if lib is None:
         pytest.skip("no shared libpython for this interpreter")
@@ -194,7 +196,14 @@ def test_a_mapped_vendor_plant_gives_the_harness_doubles(
     )
     assert "tension_0" in starts["plant"]  # a start value through the mapping
     args = ["--fmu", f"plant={vendor_fmu}", "--map", vendor_map, "--preload", lib]
-    r = run_rust(rust_master, ssp_file, *_start_sets(starts), *args, "--record", ",".join(names), "--out", out, env=env)
+    if system == "ssp":
+        args = [ssp_file, *args]
+    else:
+        from webtension_cosim.scenarios import PLANT_CONTROLLER
+
+        args += ["--fmu", f"controller={controller_fmu}", "--stop", "10", "--step", "1 ms"]
+        args += [f"--connect={a}={b}" for a, b in PLANT_CONTROLLER]
+    r = run_rust(rust_master, *args, *_start_sets(starts), "--record", ",".join(names), "--out", out, env=env)
     assert r.returncode == 0, r.stderr
     harness = simulate(Scenario("Case4"), vendor_fmu, controller_fmu, record=names, plant_map=vendor_map)
     assert_bits_equal(table(out), harness, names)

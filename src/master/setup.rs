@@ -220,6 +220,15 @@ fn conversion(
     }
 }
 
+/// The unit of a connector `var` of `comp` without an SSD unit: a mapped plant's contract unit
+/// (SI; the alias converts the model's value to it), else the FMU's declared unit.
+fn contract_or_declared_unit(comp: &Component, var: &str) -> Option<Unit> {
+    match comp.aliases.get(var) {
+        Some(a) => units::unit(a.unit).ok().cloned(),
+        None => comp.md.variable(var).and_then(|v| comp.md.declared_unit(v)),
+    }
+}
+
 /// A connection's conversion with the aliases of its ends (a mapped plant's variables): the
 /// source's value to SI (`x * factor + offset`), then into the destination's variable
 /// (`(x - offset) / factor`), each stage skipped when there is none, as master.py converts.
@@ -316,7 +325,7 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
             Some(u) => find_unit(&u, &structure.units, &comp.md).map(Some).ok_or_else(|| {
                 format!("connection {label}: unknown unit '{u}' (not in the SSD's ssd:Units, the FMU's UnitDefinitions or units.toml)")
             }),
-            None => Ok(comp.resolve(var).ok().and_then(|(v, a)| comp.unit_of(v, a))),
+            None => Ok(contract_or_declared_unit(comp, var)),
         }
     };
     // a connector of a mapped plant: the model's variable and the alias's conversion to SI
@@ -350,10 +359,7 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
             Ok((i, var.to_string()))
         };
         let (src, dst) = (parse(a)?, parse(b)?);
-        let unit = |(c, var): &(usize, String)| {
-            let comp = &components[*c];
-            comp.resolve(var).ok().and_then(|(v, a)| comp.unit_of(v, a))
-        };
+        let unit = |(c, var): &(usize, String)| contract_or_declared_unit(&components[*c], var);
         let (su, du) = (unit(&src), unit(&dst));
         let (sv, sa) = end(src.0, &src.1);
         let (dv, da) = end(dst.0, &dst.1);
