@@ -233,8 +233,12 @@ def _vendor_map(vendor_map, dest, edit) -> Path:
             lambda t: t.replace('u_u = "unwind_drive"', 'u_u = { name = "unwind_drive", unit = "furlong" }'),
             "[variables] u_u: unknown unit 'furlong'",
         ),
+        (
+            lambda t: t.replace('u_u = "unwind_drive"', 'u_u = { name = "unwind_drive", unit = "V" }'),
+            "u_u (unwind_drive): the model declares unit 'mV'; the mapping's unit is for a variable that declares no",
+        ),
     ],
-    ids=["no-such-variable", "wrong-dimension", "undefined-unit"],
+    ids=["no-such-variable", "wrong-dimension", "undefined-unit", "unit-over-a-declared-one"],
 )
 def test_a_bad_mapping_is_refused_before_the_run_as_by_python(
     rust_master, ssp_file, vendor_fmu, vendor_map, tmp_path, edit, python_says
@@ -251,6 +255,16 @@ def test_a_bad_mapping_is_refused_before_the_run_as_by_python(
     assert r.returncode == 2, (r.returncode, r.stderr)
     assert python_says in r.stderr, r.stderr
     assert "panicked" not in r.stderr and "ran " not in r.stdout
+
+
+def test_a_mapped_variable_is_named_by_its_contract_name(rust_master, ssp_file, vendor_fmu, vendor_map):
+    """Through the mapping, plant.tension_0 is VendorRoll's web_force_start; its own name is
+    hidden (as the Python side's view hides it), so a --set by it is refused, naming both."""
+    r = run_rust(
+        rust_master, ssp_file, "--fmu", f"plant={vendor_fmu}", "--map", vendor_map, "--set", "plant.web_force_start=0.1"
+    )
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert "'web_force_start' is the contract's 'tension_0'" in r.stderr and "plant.tension_0" in r.stderr, r.stderr
 
 
 # ------------------------------------------------------------------ conversions, refusals

@@ -81,11 +81,19 @@ impl Component {
     }
 
     /// The variable behind `name` (an alias of [`Component::aliases`] or the model's own name)
-    /// and the alias, if it is one.
+    /// and the alias, if it is one; a model's name that an alias renames is refused (the
+    /// contract name is the variable's name, as the Python side sees it).
     pub fn resolve(&self, name: &str) -> Result<(&Variable, Option<&Alias>), Error> {
         match self.aliases.get(name) {
             Some(a) => Ok((self.variable(&a.name)?, Some(a))),
-            None => Ok((self.variable(name)?, None)),
+            None => match self.aliases.iter().find(|(c, a)| a.name == name && *c != name) {
+                // hidden, as contract.py's view hides it: the mapping gives it a contract name
+                Some((c, _)) => Err(format!(
+                    "{} ({}): '{name}' is the contract's '{c}' through the mapping file: name it {}.{c}",
+                    self.name, self.md.model_name, self.name
+                )),
+                None => Ok((self.variable(name)?, None)),
+            },
         }
     }
 
