@@ -203,6 +203,9 @@ pub struct Instance<M: Model> {
     saved: Vec<Box<InstanceData<M>>>,
     events: Vec<String>,
     guid: String,
+    /// The Real outputs an output refresh replaces (value reference, value), kept so that
+    /// outputs that fail their check are never shown; allocated once, reused every step.
+    output_backup: Vec<(usize, f64)>,
 }
 
 /// An FMU-state handle as the host holds it.
@@ -241,6 +244,7 @@ impl<M: Model> Instance<M> {
             saved: Vec::new(),
             events: Vec::new(),
             guid: own,
+            output_backup: Vec::with_capacity(M::variables().len()),
         })
     }
 
@@ -415,24 +419,36 @@ impl<M: Model> Instance<M> {
         if !self.live.outputs_stale {
             return Ok(());
         }
+        let vars = Self::vars();
         let d = &mut self.live;
-        // computed into a copy: outputs that fail their check are never shown (nor end up in a
-        // saved state)
-        let mut values = d.values.clone();
-        match d.phase {
-            Phase::InitializationMode => {
-                // Outputs during initialization: from a model set up with the current values.
-                let m = M::setup(&d.values, d.start_time)?;
-                m.outputs(&mut values, d.start_time)?;
-            }
-            _ => {
-                if let Some(m) = d.model.as_ref() {
-                    m.outputs(&mut values, d.time)?;
+        // Computed in place, with the Real outputs they replace kept aside (no allocation per
+        // step): outputs that fail their check are put back, so they are never shown (nor end
+        // up in a saved state).
+        let backup = &mut self.output_backup;
+        backup.clear();
+        for (vr, def) in vars.iter().enumerate() {
+            if matches!(def.causality, Causality::Output | Causality::CalculatedParameter) {
+                if let Some(Value::Real(x)) = d.values.get(vr) {
+                    backup.push((vr, *x));
                 }
             }
         }
-        check_outputs(Self::vars(), &values)?;
-        d.values = values;
+        let computed = match d.phase {
+            // Outputs during initialization: from a model set up with the current values.
+            Phase::InitializationMode => {
+                M::setup(&d.values, d.start_time).and_then(|m| m.outputs(&mut d.values, d.start_time))
+            }
+            _ => match d.model.as_ref() {
+                Some(m) => m.outputs(&mut d.values, d.time),
+                None => Ok(()),
+            },
+        };
+        if let Err(e) = computed.and_then(|()| check_outputs(vars, &d.values)) {
+            for &(vr, x) in backup.iter() {
+                d.values.put(vr, Value::Real(x));
+            }
+            return Err(e);
+        }
         d.outputs_stale = false;
         Ok(())
     }
