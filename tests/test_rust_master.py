@@ -121,12 +121,21 @@ def _libpython() -> str | None:
     return None
 
 
+def libpython() -> str:
+    """_libpython(), or a skip; under the README's test command (WEBTENSION_REQUIRE_FMUS=1) a
+    missing libpython is a failure, so the third-party run is never silently left out."""
+    lib = _libpython()
+    if lib is None:
+        if os.environ.get("WEBTENSION_REQUIRE_FMUS") == "1":
+            pytest.fail("no shared libpython for this interpreter: the pythonfmu plant cannot be loaded")
+        pytest.skip("no shared libpython for this interpreter")
+    return lib
+
+
 def test_the_pythonfmu_plant_runs_under_the_rust_master(rust_master, ssp_file, controller_fmu, py_plant_fmu, tmp_path):
     """pythonfmu's binary embeds the Python of the process that loads it: the Rust master
     loads libpython first (--preload, RTLD_GLOBAL), with this interpreter's module path."""
-    lib = _libpython()
-    if lib is None:
-        pytest.skip("no shared libpython for this interpreter")
+    lib = libpython()
     from webtension_cosim.simulation import plant_coupling, scenario_start_values
 
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p), PYTHONHOME=sys.base_prefix)
@@ -183,9 +192,7 @@ def test_a_mapped_vendor_plant_gives_the_harness_doubles(
     (--set plant.tension_0 in N reaches web_force_start in kN) and the recorded outputs as
     master.py does, so every recorded double equals the harness's.  ``system``: the SSP's
     connections (its plant connectors in the contract's units), or --fmu and --connect alone."""
-    lib = _libpython()
-    if lib is None:
-        pytest.skip("no shared libpython for this interpreter")
+    lib = libpython()
     from webtension_cosim.simulation import plant_coupling, scenario_start_values
 
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p), PYTHONHOME=sys.base_prefix)

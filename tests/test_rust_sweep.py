@@ -164,11 +164,9 @@ def test_a_mapped_plant_sweeps_as_in_python(rust_master, fmus, vendor_fmu, vendo
     import os
     import sys
 
-    from test_rust_master import _libpython
+    from test_rust_master import libpython
 
-    lib = _libpython()
-    if lib is None:
-        pytest.skip("no shared libpython for this interpreter")
+    lib = libpython()
     sets = ["controller.tension_ref=0.3 kgf,0.5 kgf", "plant.C_u=0.9x,1.1x"]
     study = study_from_cli("Case4", sets, stop_time=STOP)
     py_out, rs_out = tmp_path / "py.parquet", tmp_path / "rs.parquet"
