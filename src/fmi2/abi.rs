@@ -469,7 +469,7 @@ unsafe fn set_values<M: Model, T>(
         let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n) }, unsafe { slice(value, n) }) else {
             return i.error(format!("{func}: vr or value is NULL but nvr > 0"));
         };
-        i.set(func, ty, vrs, vals.iter().map(wrap).collect())
+        i.set(func, ty, vrs, vals, wrap)
     };
     // SAFETY: FMI 2.0 handle rules.
     unsafe { with::<M>(c, func, body) }
@@ -541,7 +541,7 @@ pub unsafe fn set_string<M: Model>(
                 None => return i.error("fmi2SetString: a value is NULL"),
             }
         }
-        i.set("fmi2SetString", VarType::String, vrs, out)
+        i.set("fmi2SetString", VarType::String, vrs, &out, Value::clone)
     };
     // SAFETY: FMI 2.0 handle rules.
     unsafe { with::<M>(c, "fmi2SetString", body) }

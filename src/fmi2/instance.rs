@@ -5,8 +5,8 @@
 //! converts pointers and catches panics.
 
 use super::modeldesc;
-use super::vars::{check_bounds, Causality, SetPhase, Value, Values, VarDef, VarType};
-use super::{Category, Model, ModelError, Status};
+use super::vars::{check_bounds, check_range, Causality, SetPhase, Value, Values, VarDef, VarType};
+use super::{Category, Events, Model, ModelError, Status};
 use fmi_sys::fmi2 as sys;
 use serde::{Deserialize, Serialize};
 use std::ffi::CString;
@@ -86,7 +86,8 @@ impl Logger {
         unsafe { cb(self.env, self.instance_name.as_ptr(), status as sys::fmi2Status, ccat.as_ptr(), cmsg.as_ptr()) };
     }
 
-    fn wants(&self, cat: Category) -> bool {
+    /// Whether messages of `cat` reach the host (errors and warnings always do).
+    pub(crate) fn wants(&self, cat: Category) -> bool {
         self.logging_on && self.enabled[cat.index()]
     }
 }
@@ -140,18 +141,25 @@ pub(crate) const TIME_STEP_RTOL: f64 = 1e-6;
 /// Units in the last place of the time that a communication point may differ by.
 pub(crate) const TIME_ULPS: f64 = 4.0;
 
-/// Every output a model computed must be finite and within its declared bounds (issue 14: a
-/// NaN, an infinity or a negative tension must not reach the host with `fmi2OK`).
-fn check_outputs(vars: &[VarDef], values: &Values) -> Result<(), ModelError> {
-    for (d, v) in vars.iter().zip(values.iter()) {
-        if !matches!(d.causality, Causality::Output | Causality::CalculatedParameter) {
-            continue;
-        }
-        if let Value::Real(x) = v {
-            check_bounds(d, *x).map_err(|e| ModelError::error(format!("the model computed an invalid output: {e}")))?;
-        }
-    }
-    Ok(())
+/// The check of one output a model computes: every output must be finite and within its
+/// declared bounds, so that a NaN, an infinity or a negative tension never reaches the host
+/// with `fmi2OK`. The bounds are taken out of the table once, when the instance is made.
+#[derive(Clone, Copy, Debug)]
+struct OutputCheck {
+    vr: usize,
+    min: f64,
+    max: f64,
+}
+
+/// The checks of `vars`' Real outputs (and calculated parameters), in value-reference order.
+fn output_checks(vars: &[VarDef]) -> Box<[OutputCheck]> {
+    vars.iter()
+        .enumerate()
+        .filter(|(_, d)| {
+            d.ty == VarType::Real && matches!(d.causality, Causality::Output | Causality::CalculatedParameter)
+        })
+        .map(|(vr, d)| OutputCheck { vr, min: d.min.unwrap_or(f64::NEG_INFINITY), max: d.max.unwrap_or(f64::INFINITY) })
+        .collect()
 }
 
 /// The distance between `t` and the next larger double.
@@ -201,11 +209,12 @@ pub struct Instance<M: Model> {
     /// FMU states handed out to the host and not yet freed; the host's handle is the address
     /// of the boxed data, compared (never dereferenced) to find it.
     saved: Vec<Box<InstanceData<M>>>,
-    events: Vec<String>,
     guid: String,
-    /// The Real outputs an output refresh replaces (value reference, value), kept so that
+    /// The checks of the model's Real outputs, prepared once.
+    outputs: Box<[OutputCheck]>,
+    /// The Real outputs an output refresh replaces (in the order of `outputs`), kept so that
     /// outputs that fail their check are never shown; allocated once, reused every step.
-    output_backup: Vec<(usize, f64)>,
+    output_backup: Box<[f64]>,
 }
 
 /// An FMU-state handle as the host holds it.
@@ -237,14 +246,16 @@ impl<M: Model> Instance<M> {
                 ),
             ));
         }
+        let outputs = output_checks(M::variables());
+        let output_backup = vec![0.0; outputs.len()].into_boxed_slice();
         Ok(Instance {
             magic: M::MAGIC,
             logger,
             live: InstanceData::fresh(),
             saved: Vec::new(),
-            events: Vec::new(),
             guid: own,
-            output_backup: Vec::with_capacity(M::variables().len()),
+            outputs,
+            output_backup,
         })
     }
 
@@ -419,18 +430,13 @@ impl<M: Model> Instance<M> {
         if !self.live.outputs_stale {
             return Ok(());
         }
-        let vars = Self::vars();
         let d = &mut self.live;
         // Computed in place, with the Real outputs they replace kept aside (no allocation per
         // step): outputs that fail their check are put back, so they are never shown (nor end
         // up in a saved state).
-        let backup = &mut self.output_backup;
-        backup.clear();
-        for (vr, def) in vars.iter().enumerate() {
-            if matches!(def.causality, Causality::Output | Causality::CalculatedParameter) {
-                if let Some(Value::Real(x)) = d.values.get(vr) {
-                    backup.push((vr, *x));
-                }
+        for (b, o) in self.output_backup.iter_mut().zip(self.outputs.iter()) {
+            if let Some(Value::Real(x)) = d.values.get(o.vr) {
+                *b = *x;
             }
         }
         let computed = match d.phase {
@@ -443,9 +449,22 @@ impl<M: Model> Instance<M> {
                 None => Ok(()),
             },
         };
-        if let Err(e) = computed.and_then(|()| check_outputs(vars, &d.values)) {
-            for &(vr, x) in backup.iter() {
-                d.values.put(vr, Value::Real(x));
+        let checked = computed.and_then(|()| {
+            for o in self.outputs.iter() {
+                let x = match d.values.get(o.vr) {
+                    Some(Value::Real(x)) => *x,
+                    _ => continue,
+                };
+                if let Err(e) = check_range(x, o.min, o.max) {
+                    let what = e.describe(&Self::vars()[o.vr]);
+                    return Err(ModelError::error(format!("the model computed an invalid output: {what}")));
+                }
+            }
+            Ok(())
+        });
+        if let Err(e) = checked {
+            for (&x, o) in self.output_backup.iter().zip(self.outputs.iter()) {
+                d.values.put(o.vr, Value::Real(x));
             }
             return Err(e);
         }
@@ -510,8 +529,16 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2Set{Real,Integer,Boolean,String}`: all values are checked before any is written,
     /// so a rejected call changes nothing. Tunable parameters set between steps are handed to
-    /// the model ([`Model::retune`]) before they are kept.
-    pub(crate) fn set(&mut self, func: &str, ty: VarType, vrs: &[u32], vals: Vec<Value>) -> Status {
+    /// the model ([`Model::retune`]) before they are kept. `wrap` turns a host value into a
+    /// [`Value`]; nothing is allocated unless the call fails or retunes the model.
+    pub(crate) fn set<T>(
+        &mut self,
+        func: &str,
+        ty: VarType,
+        vrs: &[u32],
+        vals: &[T],
+        wrap: impl Fn(&T) -> Value,
+    ) -> Status {
         let phase = match self.live.phase {
             Phase::Instantiated => SetPhase::BeforeInit,
             Phase::InitializationMode => SetPhase::Init,
@@ -522,9 +549,8 @@ impl<M: Model> Instance<M> {
             }
         };
         let vars = Self::vars();
-        let mut idx = Vec::with_capacity(vrs.len());
         let mut retune = false;
-        for (&vr, val) in vrs.iter().zip(&vals) {
+        for (&vr, val) in vrs.iter().zip(vals) {
             let i = match self.check_vr(func, vr, ty) {
                 Ok(i) => i,
                 Err(s) => return s,
@@ -539,23 +565,23 @@ impl<M: Model> Instance<M> {
                     self.live.phase.name()
                 ));
             }
-            let x = match val {
-                Value::Real(x) => Some(*x),
-                Value::Integer(i) => Some(*i as f64),
+            let x = match wrap(val) {
+                Value::Real(x) => Some(x),
+                Value::Integer(i) => Some(i as f64),
                 _ => None,
             };
             if let Some(x) = x {
                 if let Err(e) = check_bounds(v, x) {
-                    return self.error(format!("{func}: {e}"));
+                    return self.error(format!("{func}: {}", e.describe(v)));
                 }
             }
             retune |= phase == SetPhase::Stepping && v.causality == Causality::Parameter;
-            idx.push(i);
         }
+        // every value reference was checked above
         if retune {
             let mut values = self.live.values.clone();
-            for (&i, val) in idx.iter().zip(&vals) {
-                values.put(i, val.clone());
+            for (&vr, val) in vrs.iter().zip(vals) {
+                values.put(vr as usize, wrap(val));
             }
             let Some(model) = self.live.model.as_ref() else {
                 return self.error(format!("{func}: the model was not initialized"));
@@ -567,8 +593,8 @@ impl<M: Model> Instance<M> {
             self.live.model = Some(model);
             self.live.values = values;
         } else {
-            for (i, val) in idx.into_iter().zip(vals) {
-                self.live.values.put(i, val);
+            for (&vr, val) in vrs.iter().zip(vals) {
+                self.live.values.put(vr as usize, wrap(val));
             }
         }
         self.live.outputs_stale = true;
@@ -614,11 +640,7 @@ impl<M: Model> Instance<M> {
         if let Err(e) = model.check_step(&d.values, t, h) {
             return self.refuse(&e, &format!("{FUNC} from t = {t} s by {h} s"));
         }
-        self.events.clear();
-        let r = model.do_step(&d.values, t, h, &mut self.events);
-        for e in &self.events {
-            self.logger.log(Status::Ok, Category::Events, e);
-        }
+        let r = model.do_step(&d.values, t, h, &mut Events::to(&self.logger));
         match r {
             Ok(()) => {
                 self.live.time = end;
@@ -771,7 +793,7 @@ impl<M: Model> Instance<M> {
                 Value::Integer(i) => *i as f64,
                 _ => continue,
             };
-            check_bounds(d, x).map_err(|e| format!("the state's value of {e}"))?;
+            check_bounds(d, x).map_err(|e| format!("the state's value of {}", e.describe(d)))?;
         }
         let model = match (s.phase, s.model) {
             (Phase::Fatal, _) => return Err("the state is of an instance in state Fatal".into()),

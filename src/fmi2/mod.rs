@@ -126,6 +126,64 @@ impl Category {
     }
 }
 
+/// Where a model's event messages go (the `logEvents` category): the host's logger, when the
+/// host enabled that category, or a list (tests), or nowhere. A message is formatted only
+/// when it goes somewhere, so a step with logging off formats and allocates nothing:
+///
+/// ```
+/// use webtension::fmi2::Events;
+/// let mut seen = Vec::new();
+/// let mut events = Events::collect(&mut seen);
+/// let t = 2.25;
+/// events.log(format_args!("t = {t:.6} s: unwind roll breaks away"));
+/// assert_eq!(seen, ["t = 2.250000 s: unwind roll breaks away"]);
+/// assert!(!Events::off().enabled());
+/// ```
+pub struct Events<'a> {
+    sink: Sink<'a>,
+}
+
+enum Sink<'a> {
+    Off,
+    Logger(&'a instance::Logger),
+    Collect(&'a mut Vec<String>),
+}
+
+impl<'a> Events<'a> {
+    /// Messages go nowhere.
+    pub fn off() -> Events<'static> {
+        Events { sink: Sink::Off }
+    }
+
+    /// Messages are kept in `into`.
+    pub fn collect(into: &'a mut Vec<String>) -> Events<'a> {
+        Events { sink: Sink::Collect(into) }
+    }
+
+    /// Messages go to the host's logger if it enabled `logEvents`, else nowhere.
+    pub(crate) fn to(logger: &'a instance::Logger) -> Events<'a> {
+        if logger.wants(Category::Events) {
+            Events { sink: Sink::Logger(logger) }
+        } else {
+            Events::off()
+        }
+    }
+
+    /// Whether a message would go anywhere (to skip work that only a message needs).
+    pub fn enabled(&self) -> bool {
+        !matches!(self.sink, Sink::Off)
+    }
+
+    /// Sends one message, formatting it only if it goes somewhere.
+    pub fn log(&mut self, message: fmt::Arguments<'_>) {
+        match &mut self.sink {
+            Sink::Off => {}
+            Sink::Logger(l) => l.log(Status::Ok, Category::Events, &message.to_string()),
+            Sink::Collect(v) => v.push(message.to_string()),
+        }
+    }
+}
+
 /// A model that can be exported as an FMI 2.0 Co-Simulation FMU.
 ///
 /// The export layer owns the [`Values`] (parameters and inputs as set by the host, outputs as
@@ -162,9 +220,9 @@ pub trait Model: Clone + Send + 'static {
         Ok(())
     }
 
-    /// Advances from `time` to `time + h` with the inputs in `values` held.
-    /// Messages for the `logEvents` category can be pushed to `events`.
-    fn do_step(&mut self, values: &Values, time: f64, h: f64, events: &mut Vec<String>) -> Result<(), ModelError>;
+    /// Advances from `time` to `time + h` with the inputs in `values` held. Messages for the
+    /// `logEvents` category go to `events` (formatted only if someone listens).
+    fn do_step(&mut self, values: &Values, time: f64, h: f64, events: &mut Events<'_>) -> Result<(), ModelError>;
 
     /// The dynamic state (for `fmi2SerializeFMUstate`).
     fn state(&self) -> Self::State;

@@ -3,7 +3,7 @@
 
 use super::abi;
 use super::testutil::{my_log, TestHost, ERROR, OK};
-use super::{instance_magic, Model, ModelError, ModelInfo, Phase, Values, VarDef, Variability};
+use super::{instance_magic, Events, Model, ModelError, ModelInfo, Phase, Values, VarDef, Variability};
 use fmi_sys::fmi2 as sys;
 
 crate::var_table! {
@@ -44,7 +44,7 @@ impl Model for Toy {
         v.set_real(V::y, 2.0 * x);
         Ok(())
     }
-    fn do_step(&mut self, v: &Values, _: f64, _: f64, _: &mut Vec<String>) -> Result<(), ModelError> {
+    fn do_step(&mut self, v: &Values, _: f64, _: f64, _: &mut Events<'_>) -> Result<(), ModelError> {
         let x = v.real(V::x);
         if x > 1.0 {
             panic!("x > 1");

@@ -491,23 +491,49 @@ impl Values {
     }
 }
 
-/// Whether a bound check of the table passes for a host value: finite and within `min`/`max`.
-pub(crate) fn check_bounds(v: &VarDef, x: f64) -> Result<(), String> {
+/// A value outside what the table allows for its variable: what [`check_bounds`] finds. It is
+/// plain data, so a check that passes builds no message; [`BoundViolation::describe`] writes
+/// one when the check failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum BoundViolation {
+    /// NaN or infinite.
+    NotFinite(f64),
+    /// Below `min`.
+    Below(f64, f64),
+    /// Above `max`.
+    Above(f64, f64),
+}
+
+impl BoundViolation {
+    /// The message, naming the variable, the value and the bound with their unit.
+    pub(crate) fn describe(self, v: &VarDef) -> String {
+        let unit = v.unit.map(|u| format!(" {u}")).unwrap_or_default();
+        match self {
+            BoundViolation::NotFinite(x) => format!("\"{}\" = {x} is not a finite number", v.name),
+            BoundViolation::Below(x, min) => format!("\"{}\" = {x}{unit} is below its minimum {min}{unit}", v.name),
+            BoundViolation::Above(x, max) => format!("\"{}\" = {x}{unit} is above its maximum {max}{unit}", v.name),
+        }
+    }
+}
+
+/// Whether a value passes the bound check of its variable's row: finite and within `min`/`max`.
+#[inline]
+pub(crate) fn check_bounds(v: &VarDef, x: f64) -> Result<(), BoundViolation> {
+    check_range(x, v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY))
+}
+
+/// [`check_bounds`] with the bounds taken out of the row beforehand (an absent bound is ±∞).
+#[inline(always)]
+pub(crate) fn check_range(x: f64, min: f64, max: f64) -> Result<(), BoundViolation> {
     if !x.is_finite() {
-        return Err(format!("\"{}\" = {x} is not a finite number", v.name));
+        Err(BoundViolation::NotFinite(x))
+    } else if x < min {
+        Err(BoundViolation::Below(x, min))
+    } else if x > max {
+        Err(BoundViolation::Above(x, max))
+    } else {
+        Ok(())
     }
-    let unit = v.unit.map(|u| format!(" {u}")).unwrap_or_default();
-    if let Some(min) = v.min {
-        if x < min {
-            return Err(format!("\"{}\" = {x}{unit} is below its minimum {min}{unit}", v.name));
-        }
-    }
-    if let Some(max) = v.max {
-        if x > max {
-            return Err(format!("\"{}\" = {x}{unit} is above its maximum {max}{unit}", v.name));
-        }
-    }
-    Ok(())
 }
 
 /// The value reference of parameter `name` of a table whose rows start at value reference

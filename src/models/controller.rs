@@ -21,7 +21,7 @@ use crate::control::{
     Controller, ControllerInputs, ControllerOutputs, ControllerParams, ControllerState, FrictionEstimate,
     TENSION_REF_DEFAULT,
 };
-use crate::fmi2::{self, concat, param_rows, Model, ModelError, ModelInfo, Values, VarDef, Variability};
+use crate::fmi2::{self, concat, param_rows, Events, Model, ModelError, ModelInfo, Values, VarDef, Variability};
 use crate::params::ParamSet;
 use crate::var_table;
 use serde::{Deserialize, Serialize};
@@ -197,13 +197,13 @@ impl Model for TensionController {
         Ok(())
     }
 
-    fn do_step(&mut self, v: &Values, t: f64, h: f64, events: &mut Vec<String>) -> Result<(), ModelError> {
+    fn do_step(&mut self, v: &Values, t: f64, h: f64, events: &mut Events<'_>) -> Result<(), ModelError> {
         let inputs = inputs_from(v);
         let end = t + h - SAMPLE_RTOL * self.ts();
         // bounded by check_step: at most MAX_SAMPLES_PER_CALL iterations
         while self.t_of(self.next_k) < end {
             let k = self.next_k;
-            let before = self.ctrl.friction_estimate().copied();
+            let before = if events.enabled() { self.ctrl.friction_estimate().copied() } else { None };
             self.held = self.ctrl.sample(k, &inputs);
             self.next_k += 1;
             if let (Some(a), Some(b)) = (before, self.ctrl.friction_estimate()) {
@@ -242,9 +242,9 @@ impl Model for TensionController {
 
 /// The friction adaptation's events: learning starts or stops (both rolls slide or not), the
 /// estimates come into use.
-fn friction_events(a: FrictionEstimate, b: &FrictionEstimate, t: f64, events: &mut Vec<String>) {
+fn friction_events(a: FrictionEstimate, b: &FrictionEstimate, t: f64, events: &mut Events<'_>) {
     if a.in_use != b.in_use {
-        events.push(format!(
+        events.log(format_args!(
             "t = {t:.3} s: friction estimates in use by the observer: b = {:.4e} N.m.s/rad, C = {:.4e} N.m",
             b.theta[0], b.theta[1]
         ));
@@ -255,7 +255,7 @@ fn friction_events(a: FrictionEstimate, b: &FrictionEstimate, t: f64, events: &m
         } else {
             "a roll is at rest: friction adaptation paused"
         };
-        events.push(format!("t = {t:.3} s: {what} (b = {:.4e}, C = {:.4e})", b.theta[0], b.theta[1]));
+        events.log(format_args!("t = {t:.3} s: {what} (b = {:.4e}, C = {:.4e})", b.theta[0], b.theta[1]));
     }
 }
 
@@ -298,7 +298,7 @@ mod tests {
     fn real_state(n: u64) -> (Values, TensionControllerState) {
         let values = Values::from_table(&VARS);
         let mut m = TensionController::setup(&values, 0.0).unwrap();
-        m.do_step(&values, 0.0, n as f64 * 1e-3, &mut Vec::new()).unwrap();
+        m.do_step(&values, 0.0, n as f64 * 1e-3, &mut Events::off()).unwrap();
         (values, m.state())
     }
 
@@ -381,7 +381,7 @@ mod tests {
             let t = k as f64 * 1e-3;
             v.set_real(V::omega_u, 5.0 + 20.0 * t);
             v.set_real(V::omega_r, 14.0 + 56.0 * t);
-            m.do_step(&v, t, 1e-3, &mut Vec::new()).unwrap();
+            m.do_step(&v, t, 1e-3, &mut Events::off()).unwrap();
         }
         let st = m.state();
         let f = st.ctrl.friction.expect("an estimator");

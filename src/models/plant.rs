@@ -3,7 +3,9 @@
 //! Variables: the inputs and outputs below, then every row of [`PlantParams`] (value
 //! reference = position). The model owns a [`Plant`] and the load cell's noise source.
 
-use crate::fmi2::{self, concat, param_rows, param_vr, Model, ModelError, ModelInfo, Values, VarDef, Variability};
+use crate::fmi2::{
+    self, concat, param_rows, param_vr, Events, Model, ModelError, ModelInfo, Values, VarDef, Variability,
+};
 use crate::params::ParamSet;
 use crate::plant::{LoadCellNoise, Plant, PlantParams, PlantState};
 use crate::var_table;
@@ -118,24 +120,25 @@ impl Model for WebPlant {
         self.plant.substeps(h).map(|_| ()).map_err(|e| ModelError::error(e.to_string()))
     }
 
-    fn do_step(&mut self, v: &Values, time: f64, h: f64, events: &mut Vec<String>) -> Result<(), ModelError> {
+    fn do_step(&mut self, v: &Values, time: f64, h: f64, events: &mut Events<'_>) -> Result<(), ModelError> {
         let before = self.plant.state;
         self.plant.advance(v.real(V::u_u), v.real(V::u_r), h).map_err(|e| ModelError::error(e.to_string()))?;
         let after = self.plant.state;
         self.noise.draw();
-        let t = time + h;
-        for (roll, w0, w1) in [("unwind", before.omega_u, after.omega_u), ("rewind", before.omega_r, after.omega_r)] {
-            if w0 == 0.0 && w1 != 0.0 {
-                events.push(format!("t = {t:.6} s: {roll} roll breaks away (omega = {w1:.3e} rad/s)"));
-            } else if w0 != 0.0 && w1 == 0.0 {
-                events.push(format!("t = {t:.6} s: {roll} roll sticks"));
+        if events.enabled() {
+            let t = time + h;
+            for (roll, w0, w1) in [("unwind", before.omega_u, after.omega_u), ("rewind", before.omega_r, after.omega_r)]
+            {
+                if w0 == 0.0 && w1 != 0.0 {
+                    events.log(format_args!("t = {t:.6} s: {roll} roll breaks away (omega = {w1:.3e} rad/s)"));
+                } else if w0 != 0.0 && w1 == 0.0 {
+                    events.log(format_args!("t = {t:.6} s: {roll} roll sticks"));
+                }
             }
-        }
-        if self.plant.params().web_attached && (before.tension > 0.0) != (after.tension > 0.0) {
-            events.push(format!(
-                "t = {t:.6} s: web {}",
-                if after.tension > 0.0 { "taut again" } else { "goes slack (tension held at 0)" }
-            ));
+            if self.plant.params().web_attached && (before.tension > 0.0) != (after.tension > 0.0) {
+                let what = if after.tension > 0.0 { "taut again" } else { "goes slack (tension held at 0)" };
+                events.log(format_args!("t = {t:.6} s: web {what}"));
+            }
         }
         Ok(())
     }
