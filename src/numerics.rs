@@ -48,6 +48,32 @@ fn axpy<const N: usize>(x: &[f64; N], a: f64, k: &[f64; N]) -> [f64; N] {
     y
 }
 
+/// `x.ceil()`, computed inline: `f64::ceil` is a call into libm on x86-64 without SSE4.1 (the
+/// baseline the FMU binaries are built for), and the step functions of both models take a
+/// ceiling on every call. Bit for bit the IEEE result, signed zero and NaN included.
+///
+/// ```
+/// use webtension::numerics::ceil;
+/// for x in [0.0, -0.0, 0.3, -0.3, 1.0, 2.5, -2.5, 4.000000001, 1e300, f64::INFINITY] {
+///     assert_eq!(ceil(x).to_bits(), x.ceil().to_bits(), "{x}");
+/// }
+/// assert!(ceil(f64::NAN).is_nan());
+/// ```
+#[inline]
+pub fn ceil(x: f64) -> f64 {
+    // |x| >= 2^52 (or infinite, or NaN): already integral (or NaN)
+    if x.is_nan() || x.abs() >= 4_503_599_627_370_496.0 {
+        return x;
+    }
+    let t = x as i64 as f64; // truncated toward zero, exactly
+    let c = if t < x { t + 1.0 } else { t };
+    if c == 0.0 {
+        0.0f64.copysign(x)
+    } else {
+        c
+    }
+}
+
 /// The eigenvalues of a real square matrix (from its real Schur form), unsorted.
 /// An error if the matrix is not square, has a non-finite entry, or the iteration fails.
 pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, String> {

@@ -70,7 +70,7 @@ fn install_panic_hook() {
 }
 
 fn quiet_hook(info: &PanicHookInfo<'_>) {
-    if IN_CALL.with(|c| c.get()) > 0 {
+    if cfg!(webtension_fmu_binary) || IN_CALL.with(|c| c.get()) > 0 {
         let what = info
             .payload()
             .downcast_ref::<&str>()
@@ -85,11 +85,26 @@ fn quiet_hook(info: &PanicHookInfo<'_>) {
 }
 
 /// Runs `f` with panics caught and silenced; `Err` carries the panic's message.
+///
+/// In an FMU binary (built by `fmus/exports/cross-build`, which sets
+/// `--cfg webtension_fmu_binary`) the binary's copy of the Rust runtime runs nothing but FMU
+/// calls, so its hook silences every panic and no call needs to mark itself (a thread-local
+/// costs a function call per access in a shared library). Anywhere else (tests, a Rust program
+/// that links this crate) a call marks itself in `IN_CALL`, so that the hook silences only the
+/// panics inside FMU calls.
 fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     install_panic_hook();
-    IN_CALL.with(|c| c.set(c.get() + 1));
-    let r = catch_unwind(AssertUnwindSafe(f));
-    IN_CALL.with(|c| c.set(c.get().saturating_sub(1)));
+    let r = if cfg!(webtension_fmu_binary) {
+        catch_unwind(AssertUnwindSafe(f))
+    } else {
+        // one look-up of the thread-local for both changes
+        IN_CALL.with(|c| {
+            c.set(c.get() + 1);
+            let r = catch_unwind(AssertUnwindSafe(f));
+            c.set(c.get().saturating_sub(1));
+            r
+        })
+    };
     r.map_err(|_| LAST_PANIC.with(|p| p.borrow_mut().take()).unwrap_or_else(|| "unknown panic".into()))
 }
 
@@ -358,7 +373,7 @@ unsafe fn get_values<M: Model, T: Copy>(
     vr: *const sys::fmi2ValueReference,
     n: usize,
     value: *mut T,
-    read: fn(&Value) -> T,
+    read: fn(f64) -> T,
 ) -> sys::fmi2Status {
     let body = |i: &mut Instance<M>| {
         // SAFETY: the host passes `n` value references and room for `n` values.
@@ -366,7 +381,7 @@ unsafe fn get_values<M: Model, T: Copy>(
             return i.error(format!("{func}: vr or value is NULL but nvr > 0"));
         };
         // every vr is checked against the table before anything is written, so `read` only
-        // sees slots of type `ty` (its fallback is never used)
+        // sees slots of type `ty`
         i.get(func, ty, vrs, out, read)
     };
     // SAFETY: FMI 2.0 handle rules.
@@ -378,10 +393,7 @@ unsafe fn get_values<M: Model, T: Copy>(
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn get_real<M: Model>(c: sys::fmi2Component, vr: *const u32, n: usize, value: *mut f64) -> sys::fmi2Status {
-    let read = |v: &Value| match v {
-        Value::Real(x) => *x,
-        _ => f64::NAN,
-    };
+    let read = |x: f64| x;
     // SAFETY: FMI 2.0 pointer rules, passed on.
     unsafe { get_values::<M, f64>(c, "fmi2GetReal", VarType::Real, vr, n, value, read) }
 }
@@ -396,10 +408,8 @@ pub unsafe fn get_integer<M: Model>(
     n: usize,
     value: *mut i32,
 ) -> sys::fmi2Status {
-    let read = |v: &Value| match v {
-        Value::Integer(x) => *x,
-        _ => 0,
-    };
+    // an Integer slot holds an integral i32 (checked when it is set or restored)
+    let read = |x: f64| x as i32;
     // SAFETY: FMI 2.0 pointer rules, passed on.
     unsafe { get_values::<M, i32>(c, "fmi2GetInteger", VarType::Integer, vr, n, value, read) }
 }
@@ -414,10 +424,7 @@ pub unsafe fn get_boolean<M: Model>(
     n: usize,
     value: *mut sys::fmi2Boolean,
 ) -> sys::fmi2Status {
-    let read = |v: &Value| match v {
-        Value::Boolean(b) => *b as sys::fmi2Boolean,
-        _ => 0,
-    };
+    let read = |x: f64| sys::fmi2Boolean::from(x != 0.0);
     // SAFETY: FMI 2.0 pointer rules, passed on.
     unsafe { get_values::<M, sys::fmi2Boolean>(c, "fmi2GetBoolean", VarType::Boolean, vr, n, value, read) }
 }

@@ -133,7 +133,7 @@ struct Serialized<M: Model> {
     model: Option<M::State>,
 }
 
-const STATE_MAGIC: &[u8; 8] = b"WEBTFMU\x02";
+const STATE_MAGIC: &[u8; 8] = b"WEBTFMU\x03";
 
 /// Relative tolerance (of the step) for comparing the host's communication point with the
 /// instance's time; the absolute floor is a few units in the last place of the time.
@@ -141,25 +141,43 @@ pub(crate) const TIME_STEP_RTOL: f64 = 1e-6;
 /// Units in the last place of the time that a communication point may differ by.
 pub(crate) const TIME_ULPS: f64 = 4.0;
 
-/// The check of one output a model computes: every output must be finite and within its
-/// declared bounds, so that a NaN, an infinity or a negative tension never reaches the host
-/// with `fmi2OK`. The bounds are taken out of the table once, when the instance is made.
+/// What the checks of each call need to know of one variable, taken out of the table once,
+/// when the instance is made (a compact row per value reference).
 #[derive(Clone, Copy, Debug)]
-struct OutputCheck {
-    vr: usize,
+struct VarInfo {
+    ty: VarType,
+    /// Whether the host may set it before, during and after initialization ([`SetPhase`]).
+    settable: [bool; 3],
+    /// A parameter: a change between steps retunes the model.
+    parameter: bool,
+    /// An output or calculated parameter: computed by the model, checked after each
+    /// computation (so that a NaN, an infinity or a negative tension never reaches the host
+    /// with `fmi2OK`).
+    computed: bool,
+    /// The bounds (an absent one is ±∞).
     min: f64,
     max: f64,
 }
 
-/// The checks of `vars`' Real outputs (and calculated parameters), in value-reference order.
-fn output_checks(vars: &[VarDef]) -> Box<[OutputCheck]> {
-    vars.iter()
-        .enumerate()
-        .filter(|(_, d)| {
-            d.ty == VarType::Real && matches!(d.causality, Causality::Output | Causality::CalculatedParameter)
-        })
-        .map(|(vr, d)| OutputCheck { vr, min: d.min.unwrap_or(f64::NEG_INFINITY), max: d.max.unwrap_or(f64::INFINITY) })
-        .collect()
+impl VarInfo {
+    fn of(d: &VarDef) -> VarInfo {
+        VarInfo {
+            ty: d.ty,
+            settable: [SetPhase::BeforeInit, SetPhase::Init, SetPhase::Stepping].map(|p| d.settable(p)),
+            parameter: d.causality == Causality::Parameter,
+            computed: matches!(d.causality, Causality::Output | Causality::CalculatedParameter),
+            min: d.min.unwrap_or(f64::NEG_INFINITY),
+            max: d.max.unwrap_or(f64::INFINITY),
+        }
+    }
+}
+
+fn phase_index(p: SetPhase) -> usize {
+    match p {
+        SetPhase::BeforeInit => 0,
+        SetPhase::Init => 1,
+        SetPhase::Stepping => 2,
+    }
 }
 
 /// The distance between `t` and the next larger double.
@@ -210,11 +228,17 @@ pub struct Instance<M: Model> {
     /// of the boxed data, compared (never dereferenced) to find it.
     saved: Vec<Box<InstanceData<M>>>,
     guid: String,
-    /// The checks of the model's Real outputs, prepared once.
-    outputs: Box<[OutputCheck]>,
-    /// The Real outputs an output refresh replaces (in the order of `outputs`), kept so that
-    /// outputs that fail their check are never shown; allocated once, reused every step.
-    output_backup: Box<[f64]>,
+    /// One row per value reference: what the checks need, prepared once.
+    info: Box<[VarInfo]>,
+    /// The values the model computes (outputs, calculated parameters; not Strings), as runs
+    /// of consecutive value references `(first, len)`.
+    computed: Box<[(usize, usize)]>,
+    /// Their bounds, one after the other in the order of `computed`.
+    lo: Box<[f64]>,
+    hi: Box<[f64]>,
+    /// The computed values an output refresh replaces (in the order of `computed`), kept so
+    /// that outputs that fail their check are never shown; allocated once, reused every step.
+    backup: Box<[f64]>,
 }
 
 /// An FMU-state handle as the host holds it.
@@ -246,16 +270,29 @@ impl<M: Model> Instance<M> {
                 ),
             ));
         }
-        let outputs = output_checks(M::variables());
-        let output_backup = vec![0.0; outputs.len()].into_boxed_slice();
+        let info: Box<[VarInfo]> = M::variables().iter().map(VarInfo::of).collect();
+        let mut computed: Vec<(usize, usize)> = Vec::new();
+        for (vr, _) in info.iter().enumerate().filter(|(_, i)| i.computed && i.ty != VarType::String) {
+            match computed.last_mut() {
+                Some((first, len)) if *first + *len == vr => *len += 1,
+                _ => computed.push((vr, 1)),
+            }
+        }
+        let each = || computed.iter().flat_map(|&(first, len)| first..first + len);
+        let lo = each().map(|vr| info[vr].min).collect();
+        let hi = each().map(|vr| info[vr].max).collect();
+        let backup = vec![0.0; each().count()].into_boxed_slice();
         Ok(Instance {
             magic: M::MAGIC,
             logger,
             live: InstanceData::fresh(),
             saved: Vec::new(),
             guid: own,
-            outputs,
-            output_backup,
+            info,
+            computed: computed.into_boxed_slice(),
+            lo,
+            hi,
+            backup,
         })
     }
 
@@ -307,17 +344,23 @@ impl<M: Model> Instance<M> {
     }
 
     /// Returns `Err(Status::Error)` (logged) unless the instance is in one of `allowed`.
+    #[inline]
     pub(crate) fn require(&self, func: &str, allowed: &[Phase]) -> Result<(), Status> {
         if allowed.contains(&self.live.phase) {
             Ok(())
         } else {
-            let names: Vec<&str> = allowed.iter().map(|p| p.name()).collect();
-            Err(self.error(format!(
-                "{func}: not allowed in state {} (allowed in: {})",
-                self.live.phase.name(),
-                names.join(", ")
-            )))
+            Err(self.not_allowed(func, allowed))
         }
+    }
+
+    #[cold]
+    fn not_allowed(&self, func: &str, allowed: &[Phase]) -> Status {
+        let names: Vec<&str> = allowed.iter().map(|p| p.name()).collect();
+        self.error(format!(
+            "{func}: not allowed in state {} (allowed in: {})",
+            self.live.phase.name(),
+            names.join(", ")
+        ))
     }
 
     pub(crate) fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
@@ -426,18 +469,25 @@ impl<M: Model> Instance<M> {
     }
 
     /// Recomputes the outputs if inputs or parameters changed since they were computed.
+    #[inline]
     fn refresh_outputs(&mut self) -> Result<(), ModelError> {
-        if !self.live.outputs_stale {
-            return Ok(());
+        if self.live.outputs_stale {
+            self.recompute_outputs()
+        } else {
+            Ok(())
         }
+    }
+
+    #[inline(never)]
+    fn recompute_outputs(&mut self) -> Result<(), ModelError> {
         let d = &mut self.live;
-        // Computed in place, with the Real outputs they replace kept aside (no allocation per
-        // step): outputs that fail their check are put back, so they are never shown (nor end
-        // up in a saved state).
-        for (b, o) in self.output_backup.iter_mut().zip(self.outputs.iter()) {
-            if let Some(Value::Real(x)) = d.values.get(o.vr) {
-                *b = *x;
-            }
+        // Computed in place, with the values they replace kept aside (no allocation per step):
+        // outputs that fail their check are put back, so they are never shown (nor end up in a
+        // saved state).
+        let mut at = 0;
+        for &(first, len) in self.computed.iter() {
+            self.backup[at..at + len].copy_from_slice(d.values.nums(first, len));
+            at += len;
         }
         let computed = match d.phase {
             // Outputs during initialization: from a model set up with the current values.
@@ -449,79 +499,107 @@ impl<M: Model> Instance<M> {
                 None => Ok(()),
             },
         };
-        let checked = computed.and_then(|()| {
-            for o in self.outputs.iter() {
-                let x = match d.values.get(o.vr) {
-                    Some(Value::Real(x)) => *x,
-                    _ => continue,
-                };
-                if let Err(e) = check_range(x, o.min, o.max) {
-                    let what = e.describe(&Self::vars()[o.vr]);
-                    return Err(ModelError::error(format!("the model computed an invalid output: {what}")));
+        let mut bad = None;
+        if computed.is_ok() {
+            let mut at = 0;
+            for &(first, len) in self.computed.iter() {
+                let xs = d.values.nums(first, len);
+                let (lo, hi) = (&self.lo[at..at + len], &self.hi[at..at + len]);
+                // every value finite and within its bounds (NaN fails each comparison)
+                let fine = xs
+                    .iter()
+                    .zip(lo.iter().zip(hi))
+                    .fold(true, |ok, (&x, (&l, &h))| ok & (x.is_finite() & (x >= l) & (x <= h)));
+                if !fine {
+                    bad = Some((first, len));
+                    break;
                 }
+                at += len;
             }
-            Ok(())
-        });
-        if let Err(e) = checked {
-            for (&x, o) in self.output_backup.iter().zip(self.outputs.iter()) {
-                d.values.put(o.vr, Value::Real(x));
+            if bad.is_none() {
+                d.outputs_stale = false;
+                return Ok(());
             }
-            return Err(e);
         }
-        d.outputs_stale = false;
-        Ok(())
+        let e = match (computed, bad) {
+            (Err(e), _) => e,
+            (Ok(()), Some((first, len))) => Self::invalid_output(&d.values, first, len),
+            (Ok(()), None) => unreachable!("returned above"),
+        };
+        let mut at = 0;
+        for &(first, len) in self.computed.iter() {
+            d.values.nums_mut(first, len).copy_from_slice(&self.backup[at..at + len]);
+            at += len;
+        }
+        Err(e)
     }
 
+    /// The error of a computed value out of its bounds in the run `(first, len)`.
+    #[cold]
+    fn invalid_output(values: &Values, first: usize, len: usize) -> ModelError {
+        for vr in first..first + len {
+            let d = &Self::vars()[vr];
+            if let Err(e) = check_bounds(d, values.num(vr).unwrap_or(f64::NAN)) {
+                return ModelError::error(format!("the model computed an invalid output: {}", e.describe(d)));
+            }
+        }
+        ModelError::error("the model computed an invalid output")
+    }
+
+    /// The index of `vr` if it is a variable of type `ty`; else `fmi2Error`, logged.
+    #[inline]
     fn check_vr(&self, func: &str, vr: u32, ty: VarType) -> Result<usize, Status> {
+        match self.info.get(vr as usize) {
+            Some(i) if i.ty == ty => Ok(vr as usize),
+            _ => Err(self.vr_error(func, vr, ty)),
+        }
+    }
+
+    #[cold]
+    fn vr_error(&self, func: &str, vr: u32, ty: VarType) -> Status {
         let vars = Self::vars();
         let model = M::info().model_identifier;
         match vars.get(vr as usize) {
-            None => {
-                Err(self.error(format!("{func}: unknown value reference {vr} ({model} has 0..{})", vars.len() - 1)))
-            }
-            Some(v) if v.ty != ty => Err(self.error(format!(
+            None => self.error(format!("{func}: unknown value reference {vr} ({model} has 0..{})", vars.len() - 1)),
+            Some(v) => self.error(format!(
                 "{func}: value reference {vr} is the {} variable \"{}\", not a {} variable",
                 v.ty.as_str(),
                 v.name,
                 ty.as_str()
-            ))),
-            Some(_) => Ok(vr as usize),
+            )),
         }
     }
 
-    /// `fmi2Get{Real,Integer,Boolean,String}`: reads `vrs` into `out` via `read`.
+    /// `fmi2Get{Real,Integer,Boolean,String}`: reads `vrs` into `out` via `read` (of the
+    /// value's slot, [`Values`]).
     pub(crate) fn get<T>(
         &mut self,
         func: &str,
         ty: VarType,
         vrs: &[u32],
         out: &mut [T],
-        read: impl Fn(&Value) -> T,
+        read: impl Fn(f64) -> T,
     ) -> Status {
         if let Err(s) =
             self.require(func, &[Phase::InitializationMode, Phase::StepComplete, Phase::Terminated, Phase::Error])
         {
             return s;
         }
-        let mut needs_outputs = false;
-        for &vr in vrs {
-            match self.check_vr(func, vr, ty) {
-                Ok(i) => {
-                    needs_outputs |=
-                        matches!(Self::vars()[i].causality, Causality::Output | Causality::CalculatedParameter)
-                }
-                Err(s) => return s,
-            }
-        }
-        if needs_outputs {
-            if let Err(e) = self.refresh_outputs() {
-                return self.refuse(&e, &format!("{func}: cannot compute the outputs"));
-            }
-        }
-        // the host's arrays hold as many elements as value references (FMI 2.0 §2.1.7)
+        // one pass: check, bring the outputs up to date when the first one is asked for, read
+        // (on an error the host's array is left undefined, as FMI 2.0 §2.1.7 allows)
         for (o, &vr) in out.iter_mut().zip(vrs) {
-            if let Some(v) = self.live.values.get(vr as usize) {
-                *o = read(v);
+            let i = match self.check_vr(func, vr, ty) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if self.info[i].computed && self.live.outputs_stale {
+                if let Err(e) = self.recompute_outputs() {
+                    return self.refuse(&e, &format!("{func}: cannot compute the outputs"));
+                }
+            }
+            // the host's arrays hold as many elements as value references (FMI 2.0 §2.1.7)
+            if let Some(x) = self.live.values.num(i) {
+                *o = read(x);
             }
         }
         Status::Ok
@@ -548,15 +626,15 @@ impl<M: Model> Instance<M> {
                 return Status::Error;
             }
         };
-        let vars = Self::vars();
         let mut retune = false;
         for (&vr, val) in vrs.iter().zip(vals) {
             let i = match self.check_vr(func, vr, ty) {
                 Ok(i) => i,
                 Err(s) => return s,
             };
-            let v = &vars[i];
-            if !v.settable(phase) {
+            let info = self.info[i];
+            if !info.settable[phase_index(phase)] {
+                let v = &Self::vars()[i];
                 return self.error(format!(
                     "{func}: \"{}\" (causality {}, variability {}) cannot be set in state {}",
                     v.name,
@@ -567,15 +645,15 @@ impl<M: Model> Instance<M> {
             }
             let x = match wrap(val) {
                 Value::Real(x) => Some(x),
-                Value::Integer(i) => Some(i as f64),
+                Value::Integer(i) => Some(f64::from(i)),
                 _ => None,
             };
             if let Some(x) = x {
-                if let Err(e) = check_bounds(v, x) {
-                    return self.error(format!("{func}: {}", e.describe(v)));
+                if let Err(e) = check_range(x, info.min, info.max) {
+                    return self.error(format!("{func}: {}", e.describe(&Self::vars()[i])));
                 }
             }
-            retune |= phase == SetPhase::Stepping && v.causality == Causality::Parameter;
+            retune |= phase == SetPhase::Stepping && info.parameter;
         }
         // every value reference was checked above
         if retune {
@@ -583,6 +661,7 @@ impl<M: Model> Instance<M> {
             for (&vr, val) in vrs.iter().zip(vals) {
                 values.put(vr as usize, wrap(val));
             }
+            // (a retune is an occasional call: the copy is fine there)
             let Some(model) = self.live.model.as_ref() else {
                 return self.error(format!("{func}: the model was not initialized"));
             };
@@ -594,7 +673,12 @@ impl<M: Model> Instance<M> {
             self.live.values = values;
         } else {
             for (&vr, val) in vrs.iter().zip(vals) {
-                self.live.values.put(vr as usize, wrap(val));
+                match wrap(val) {
+                    Value::Real(x) => self.live.values.put_num(vr as usize, x),
+                    Value::Integer(i) => self.live.values.put_num(vr as usize, f64::from(i)),
+                    Value::Boolean(b) => self.live.values.put_num(vr as usize, f64::from(u8::from(b))),
+                    v @ Value::String(_) => self.live.values.put(vr as usize, v),
+                }
             }
         }
         self.live.outputs_stale = true;
@@ -771,8 +855,8 @@ impl<M: Model> Instance<M> {
             return Err("checksum mismatch: the state is corrupt".into());
         }
         let s: Serialized<M> = postcard::from_bytes(payload).map_err(|e| format!("cannot decode the state: {e}"))?;
-        if !s.values.matches(Self::vars()) {
-            return Err("the state's variables do not match this model".into());
+        if let Err(e) = s.values.check_shape(Self::vars()) {
+            return Err(format!("the state's variables do not match this model ({e})"));
         }
         if !s.time.is_finite() || !s.start_time.is_finite() || s.stop_time.is_some_and(|t| !t.is_finite()) {
             return Err("the state's time is not finite".into());
@@ -787,13 +871,11 @@ impl<M: Model> Instance<M> {
                 s.time, s.start_time, s.stop_time
             ));
         }
-        for (v, d) in s.values.iter().zip(Self::vars()) {
-            let x = match v {
-                Value::Real(x) => *x,
-                Value::Integer(i) => *i as f64,
-                _ => continue,
-            };
-            check_bounds(d, x).map_err(|e| format!("the state's value of {}", e.describe(d)))?;
+        for (vr, d) in Self::vars().iter().enumerate() {
+            if matches!(d.ty, VarType::Real | VarType::Integer) {
+                let x = s.values.num(vr).unwrap_or(f64::NAN);
+                check_bounds(d, x).map_err(|e| format!("the state's value of {}", e.describe(d)))?;
+            }
         }
         let model = match (s.phase, s.model) {
             (Phase::Fatal, _) => return Err("the state is of an instance in state Fatal".into()),

@@ -395,99 +395,163 @@ handle!(
 
 /// The current values of all variables of one instance, indexed by value reference.
 ///
-/// Reads and writes go through typed handles ([`Real`], [`Integer`], [`Boolean`]) that the
-/// table macros generate and check against the table at compile time, so a slot always has
-/// the handle's type; the export layer checks every host write against the table.
+/// Real, Integer and Boolean values are kept as doubles in one array, one slot per value
+/// reference (an `i32` and a Boolean are exact as an `f64`), so that reading or writing one is
+/// an index, the same for every type; String values (none of this project's models has one)
+/// are kept apart. The type of a slot is its variable's, in the model's table: reads and
+/// writes go through typed handles ([`Real`], [`Integer`], [`Boolean`]) that the table macros
+/// generate and check against the table at compile time, and the export layer checks every
+/// host write against the table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Values(Vec<Value>);
+pub struct Values {
+    num: Vec<f64>,
+    strings: Vec<(usize, String)>,
+}
 
 impl Values {
     /// Start values of a table (outputs without a start value read 0 / false / "").
     pub fn from_table(table: &[VarDef]) -> Values {
-        Values(
-            table
-                .iter()
-                .map(|v| match (v.ty, v.start) {
-                    (_, Start::Real(x)) => Value::Real(x),
-                    (_, Start::Integer(i)) => Value::Integer(i),
-                    (_, Start::Boolean(b)) => Value::Boolean(b),
-                    (_, Start::String(s)) => Value::String(s.to_owned()),
-                    (VarType::Real, Start::None) => Value::Real(0.0),
-                    (VarType::Integer, Start::None) => Value::Integer(0),
-                    (VarType::Boolean, Start::None) => Value::Boolean(false),
-                    (VarType::String, Start::None) => Value::String(String::new()),
-                })
-                .collect(),
-        )
+        let num = table
+            .iter()
+            .map(|v| match v.start {
+                Start::Real(x) => x,
+                Start::Integer(i) => f64::from(i),
+                Start::Boolean(b) => f64::from(u8::from(b)),
+                Start::String(_) | Start::None => 0.0,
+            })
+            .collect();
+        let strings = table
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.ty == VarType::String)
+            .map(|(i, v)| (i, if let Start::String(s) = v.start { s.to_owned() } else { String::new() }))
+            .collect();
+        Values { num, strings }
     }
 
     /// The Real behind `h`.
     #[inline]
     pub fn real(&self, h: Real) -> f64 {
-        match self.0.get(h.0) {
-            Some(Value::Real(x)) => *x,
-            // unreachable: handles are checked against the table at compile time
-            _ => f64::NAN,
-        }
+        // unreachable fallback: handles are checked against the table at compile time
+        self.num.get(h.0).copied().unwrap_or(f64::NAN)
     }
 
     /// The Integer behind `h`.
     #[inline]
     pub fn integer(&self, h: Integer) -> i32 {
-        match self.0.get(h.0) {
-            Some(Value::Integer(x)) => *x,
-            _ => i32::MIN,
-        }
+        self.num.get(h.0).map_or(i32::MIN, |&x| x as i32)
     }
 
     /// The Boolean behind `h`.
     #[inline]
     pub fn boolean(&self, h: Boolean) -> bool {
-        matches!(self.0.get(h.0), Some(Value::Boolean(true)))
+        self.num.get(h.0).is_some_and(|&x| x != 0.0)
     }
 
     /// Writes the Real behind `h`.
     #[inline]
     pub fn set_real(&mut self, h: Real, x: f64) {
-        if let Some(slot @ Value::Real(_)) = self.0.get_mut(h.0) {
-            *slot = Value::Real(x);
+        if let Some(slot) = self.num.get_mut(h.0) {
+            *slot = x;
         }
     }
 
-    /// The values of `n` consecutive variables from `first` as parameter values (the input of
-    /// a parameter set's `from_scalars`).
-    pub fn scalars(&self, first: usize, n: usize) -> Vec<Scalar> {
-        self.0.iter().skip(first).take(n).filter_map(Value::scalar).collect()
+    /// The values of `n` consecutive variables of `table` from `first` as parameter values
+    /// (the input of a parameter set's `from_scalars`).
+    pub fn scalars(&self, table: &[VarDef], first: usize, n: usize) -> Vec<Scalar> {
+        (first..first + n).filter_map(|vr| self.get(table, vr)?.scalar()).collect()
     }
 
-    /// The value at `vr`, any type.
-    pub fn get(&self, vr: usize) -> Option<&Value> {
-        self.0.get(vr)
+    /// The value at `vr` of `table`'s variable there, any type.
+    pub fn get(&self, table: &[VarDef], vr: usize) -> Option<Value> {
+        let x = *self.num.get(vr)?;
+        Some(match table.get(vr)?.ty {
+            VarType::Real => Value::Real(x),
+            VarType::Integer => Value::Integer(x as i32),
+            VarType::Boolean => Value::Boolean(x != 0.0),
+            VarType::String => Value::String(self.string(vr).unwrap_or_default().to_owned()),
+        })
+    }
+
+    /// The slot at `vr` (a Real, an Integer or a Boolean as a double).
+    #[inline]
+    pub(crate) fn num(&self, vr: usize) -> Option<f64> {
+        self.num.get(vr).copied()
+    }
+
+    /// The `len` slots from `first` (a run of computed values; within the table).
+    #[inline]
+    pub(crate) fn nums(&self, first: usize, len: usize) -> &[f64] {
+        &self.num[first..first + len]
+    }
+
+    /// The `len` slots from `first`, to write.
+    #[inline]
+    pub(crate) fn nums_mut(&mut self, first: usize, len: usize) -> &mut [f64] {
+        &mut self.num[first..first + len]
+    }
+
+    /// The String at `vr`, if it is a String variable.
+    pub(crate) fn string(&self, vr: usize) -> Option<&str> {
+        self.strings.iter().find(|(i, _)| *i == vr).map(|(_, s)| s.as_str())
     }
 
     /// Number of variables.
     pub fn len(&self) -> usize {
-        self.0.len()
+        self.num.len()
     }
 
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
+        self.num.is_empty()
     }
 
     /// Overwrites the slot at `vr` (the export layer, after checking `value` against the table).
+    #[inline]
     pub(crate) fn put(&mut self, vr: usize, value: Value) {
-        self.0[vr] = value;
+        match value {
+            Value::Real(x) => self.put_num(vr, x),
+            Value::Integer(i) => self.put_num(vr, f64::from(i)),
+            Value::Boolean(b) => self.put_num(vr, f64::from(u8::from(b))),
+            Value::String(s) => match self.strings.iter_mut().find(|(i, _)| *i == vr) {
+                Some((_, slot)) => *slot = s,
+                None => self.strings.push((vr, s)),
+            },
+        }
     }
 
-    /// Iterates over the values in value-reference order.
-    pub fn iter(&self) -> impl Iterator<Item = &Value> {
-        self.0.iter()
+    /// Overwrites the slot at `vr` with a number.
+    #[inline]
+    pub(crate) fn put_num(&mut self, vr: usize, x: f64) {
+        if let Some(slot) = self.num.get_mut(vr) {
+            *slot = x;
+        }
     }
 
-    /// Checks that the values have the shape of the table (used on deserialized states).
-    pub fn matches(&self, table: &[VarDef]) -> bool {
-        self.0.len() == table.len() && self.0.iter().zip(table).all(|(v, d)| v.ty() == d.ty)
+    /// Checks that the values have the shape of the table (used on deserialized states): one
+    /// slot per variable, an integral `i32` in every Integer slot, 0 or 1 in every Boolean
+    /// slot, a string for exactly the String variables. A description of the first misfit.
+    pub fn check_shape(&self, table: &[VarDef]) -> Result<(), String> {
+        if self.num.len() != table.len() {
+            return Err(format!("{} values for {} variables", self.num.len(), table.len()));
+        }
+        for (d, &x) in table.iter().zip(&self.num) {
+            let ok = match d.ty {
+                VarType::Integer => x.fract() == 0.0 && x >= f64::from(i32::MIN) && x <= f64::from(i32::MAX),
+                VarType::Boolean => x == 0.0 || x == 1.0,
+                VarType::Real | VarType::String => true,
+            };
+            if !ok {
+                return Err(format!("{} \"{}\" = {x} is not a value of its type", d.ty.as_str(), d.name));
+            }
+        }
+        let mut strings: Vec<usize> = self.strings.iter().map(|(i, _)| *i).collect();
+        strings.sort_unstable();
+        let want: Vec<usize> = (0..table.len()).filter(|&i| table[i].ty == VarType::String).collect();
+        if strings != want {
+            return Err("the String values do not match the String variables".into());
+        }
+        Ok(())
     }
 }
 

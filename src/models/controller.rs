@@ -71,7 +71,7 @@ pub static VARS: [VarDef; N_VARS] = VAR_ROWS;
 
 /// The controller parameters in the FMU's values.
 pub fn params_from(v: &Values) -> Result<ControllerParams, String> {
-    ControllerParams::from_scalars(&v.scalars(V::COUNT, ControllerParams::COUNT))
+    ControllerParams::from_scalars(&v.scalars(&VARS, V::COUNT, ControllerParams::COUNT))
 }
 
 fn inputs_from(v: &Values) -> ControllerInputs {
@@ -142,7 +142,7 @@ impl TensionController {
     /// Number of samples a step from `t` by `h` processes: those with `t_k < t + h − tol`.
     fn samples_in(&self, t: f64, h: f64) -> f64 {
         let end = t + h - SAMPLE_RTOL * self.ts();
-        (((end - self.start_time) / self.ts()).ceil() - self.next_k as f64).max(0.0)
+        (crate::numerics::ceil((end - self.start_time) / self.ts()) - self.next_k as f64).max(0.0)
     }
 }
 

@@ -51,7 +51,7 @@ pub static VARS: [VarDef; N_VARS] = VAR_ROWS;
 
 /// The plant parameters in the FMU's values.
 pub fn params_from(v: &Values) -> Result<PlantParams, String> {
-    PlantParams::from_scalars(&v.scalars(V::COUNT, PlantParams::COUNT))
+    PlantParams::from_scalars(&v.scalars(&VARS, V::COUNT, PlantParams::COUNT))
 }
 
 static INFO: ModelInfo = ModelInfo {
@@ -117,15 +117,19 @@ impl Model for WebPlant {
     }
 
     fn check_step(&self, _v: &Values, _time: f64, h: f64) -> Result<(), ModelError> {
-        self.plant.substeps(h).map(|_| ()).map_err(|e| ModelError::error(e.to_string()))
+        match self.plant.substeps(h) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(ModelError::error(e.to_string())),
+        }
     }
 
     fn do_step(&mut self, v: &Values, time: f64, h: f64, events: &mut Events<'_>) -> Result<(), ModelError> {
-        let before = self.plant.state;
+        // the state before the step, only to tell the events
+        let before = if events.enabled() { Some(self.plant.state) } else { None };
         self.plant.advance(v.real(V::u_u), v.real(V::u_r), h).map_err(|e| ModelError::error(e.to_string()))?;
-        let after = self.plant.state;
         self.noise.draw();
-        if events.enabled() {
+        if let Some(before) = before {
+            let after = self.plant.state;
             let t = time + h;
             for (roll, w0, w1) in [("unwind", before.omega_u, after.omega_u), ("rewind", before.omega_r, after.omega_r)]
             {

@@ -7,25 +7,23 @@ use super::{Plant, PlantError, PlantState};
 use crate::numerics::rk4_step;
 
 /// Most RK4 sub-steps one `advance` does, so that no single call can hang a host: 2e6
-/// sub-steps take about 0.25 s on a 2-core 2020s machine (`cargo bench --bench dostep`) and
+/// sub-steps take about 0.25 s on a 2-core 2020s machine (`cargo bench -p fmi-cost --bench dostep`) and
 /// cover 500 s of simulated time at the default `max_step`. Split longer steps.
 pub const MAX_SUBSTEPS_PER_CALL: u64 = 2_000_000;
 
 impl Plant {
     /// Number of equal RK4 sub-steps `advance(.., h)` takes (at most `max_step`, and `tau_lc`
     /// with a load-cell lag), or an error past [`MAX_SUBSTEPS_PER_CALL`].
+    #[inline]
     pub fn substeps(&self, h: f64) -> Result<u64, PlantError> {
         let p = &self.params;
         let mut hmax = p.max_step;
         if p.tau_lc > 0.0 && p.tau_lc < hmax {
             hmax = p.tau_lc;
         }
-        let n = (h / hmax * (1.0 - 1e-9)).ceil().max(1.0);
+        let n = crate::numerics::ceil(h / hmax * (1.0 - 1e-9)).max(1.0);
         if n.is_nan() || n > MAX_SUBSTEPS_PER_CALL as f64 {
-            return Err(PlantError::InvalidArgument(format!(
-                "step size h = {h} s needs {n:.3e} sub-steps of max_step = {hmax} s; at most \
-                 {MAX_SUBSTEPS_PER_CALL:.0e} per call (about a quarter of a second of work), so split the step"
-            )));
+            return Err(too_many_substeps(h, n, hmax));
         }
         Ok(n as u64)
     }
@@ -100,6 +98,14 @@ impl Plant {
         }
         Ok(s)
     }
+}
+
+#[cold]
+fn too_many_substeps(h: f64, n: f64, hmax: f64) -> PlantError {
+    PlantError::InvalidArgument(format!(
+        "step size h = {h} s needs {n:.3e} sub-steps of max_step = {hmax} s; at most \
+         {MAX_SUBSTEPS_PER_CALL:.0e} per call (about a quarter of a second of work), so split the step"
+    ))
 }
 
 fn with_time(e: PlantError, t: f64) -> PlantError {

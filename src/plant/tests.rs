@@ -530,5 +530,5 @@ fn report_convergence_table() {
         let b = startup_lc(PlantParams { max_step: h / 2.0, ..pe.clone() }, 10.0).0;
         println!("e_u = 1 mm, max_step {h:.3e}: vs half {:.3e}", max_rel_diff(&a, &b, p.tension_0));
     }
-    // (the cost of advance() is measured by `cargo bench --bench dostep`, not here)
+    // (the cost of advance() is measured by `cargo bench -p fmi-cost --bench dostep`, not here)
 }
