@@ -410,3 +410,41 @@ def test_every_subcommand_has_help(rust_master):
     for sub in ("run", "sweep"):
         r = subprocess.run([rust_master, sub, "--help"], capture_output=True, text=True)
         assert r.returncode == 0 and "Usage:" in r.stdout, (sub, r.stderr)
+
+
+def test_extracted_fmus_are_cached_once_safely_across_processes(rust_master, ssp_file, tmp_path):
+    """The SSP and its two FMUs are unzipped once into the cache (content-addressed folders);
+    a second run unzips nothing; four runs at once into an empty cache all succeed and leave
+    one folder per archive and no temporary one; a half-written extraction left by a killed
+    run (a temporary folder) is never used."""
+    cache = tmp_path / "cache"
+    env = {**os.environ, "WEBTENSION_CACHE_DIR": str(cache)}
+    # a leftover of a run killed while extracting: a temporary folder with a partial FMU
+    cache.mkdir()
+    stale = cache / ".tmp-00000000000000000000000000000000-1-1"
+    (stale / "binaries").mkdir(parents=True)
+    args = ("--stop", "0.01", "--record", "plant.tension")
+    procs = [
+        subprocess.Popen(
+            [rust_master, "run", str(ssp_file), *args, "--out", str(tmp_path / f"r{i}.csv")],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for i in range(4)
+    ]
+    for p in procs:
+        out, err = p.communicate(timeout=120)
+        assert p.returncode == 0, err
+    results = {(tmp_path / f"r{i}.csv").read_text() for i in range(4)}
+    assert len(results) == 1, "the runs sharing the cache gave different results"
+    entries = sorted(e.name for e in cache.iterdir() if e != stale)
+    assert len(entries) == 3 and all(re.fullmatch(r"[0-9a-f]{32}", e) for e in entries), entries
+    assert sorted((cache / e / "modelDescription.xml").is_file() for e in entries) == [False, True, True]
+    # a second run finds every extraction and writes none (nothing in the cache changes)
+    before = {p: p.stat().st_mtime_ns for p in cache.rglob("*")}
+    r = run_rust(rust_master, ssp_file, *args, "--out", tmp_path / "again.csv", env=env)
+    assert r.returncode == 0, r.stderr
+    assert {p: p.stat().st_mtime_ns for p in cache.rglob("*")} == before
+    assert (tmp_path / "again.csv").read_text() in results

@@ -71,6 +71,8 @@ pub struct ModelDescription {
     pub co_simulation: bool,
     /// `canGetAndSetFMUstate` of `<CoSimulation>`.
     pub can_get_and_set_state: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess` of `<CoSimulation>`.
+    pub once_per_process: bool,
     /// Every variable, in the order of `<ModelVariables>`.
     pub variables: Vec<Variable>,
     /// `<UnitDefinitions>` by name.
@@ -173,6 +175,7 @@ impl ModelDescription {
             fmi_version: root.attribute("fmiVersion").unwrap_or_default().to_string(),
             co_simulation: cs.is_some(),
             can_get_and_set_state: cs.and_then(|c| c.attribute("canGetAndSetFMUstate")) == Some("true"),
+            once_per_process: cs.and_then(|c| c.attribute("canBeInstantiatedOnlyOncePerProcess")) == Some("true"),
             variables,
             units,
             feedthrough,

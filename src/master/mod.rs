@@ -1,6 +1,7 @@
 //! A co-simulation master for FMI 2.0 Co-Simulation FMUs, driven by an SSP 1.0 system
 //! structure: `webtension run` and `webtension sweep` (feature `tools`; never part of an FMU).
 //!
+//! * [`cache`]: extracted FMUs and SSPs, cached by content hash (an archive is unzipped once).
 //! * [`ssp`]: the SSP subset read (`.ssd` variants, components, connectors, connections with
 //!   `ssc:LinearTransformation`, `.ssv` parameter sets, units, the default experiment).
 //! * [`md`]: what the master reads from each FMU's modelDescription.xml.
@@ -14,6 +15,7 @@
 //! * [`study`], [`metrics`], [`sweep`]: batch studies (docs/studies.md) and `webtension sweep`.
 //! * [`cli`]: the `run` subcommand.
 
+pub mod cache;
 pub mod cli;
 pub mod log;
 pub mod mapping;

@@ -103,51 +103,26 @@ pub struct SystemStructure {
     pub step_size: Option<f64>,
 }
 
-/// An SSP archive opened, its resources extracted into a private folder (removed on drop).
+/// An SSP archive opened: its extraction in the cache ([`super::cache`]).
 pub struct Archive {
     dir: PathBuf,
     /// The .ssd files in the archive's root.
     pub variants: Vec<String>,
 }
 
-impl Drop for Archive {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.dir);
-    }
-}
-
-fn temp_dir(prefix: &str) -> Result<PathBuf, String> {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
-    let dir = std::env::temp_dir().join(format!(
-        "{prefix}-{}-{nanos}-{}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ));
-    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    Ok(dir)
-}
-
 impl Archive {
-    /// Opens `path` and extracts it.
+    /// Opens `path`, extracted into the cache unless a run did so before.
     pub fn open(path: &Path) -> Result<Self, String> {
-        let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut zip =
-            zip::ZipArchive::new(f).map_err(|e| format!("{}: not an SSP (zip) archive: {e}", path.display()))?;
-        let dir = temp_dir("webtension-ssp")?;
-        let mut archive = Archive { dir, variants: Vec::new() };
-        zip.extract(&archive.dir).map_err(|e| format!("{}: cannot extract: {e}", path.display()))?;
+        let dir = super::cache::extracted(path).map_err(|e| format!("{e} (not an SSP?)"))?;
         let mut variants = Vec::new();
-        for i in 0..zip.len() {
-            let name = zip.by_index(i).map_err(|e| e.to_string())?.name().to_string();
-            if name.ends_with(".ssd") && !name.contains('/') {
+        for entry in std::fs::read_dir(&dir).map_err(|e| format!("{}: {e}", dir.display()))? {
+            let name = entry.map_err(|e| e.to_string())?.file_name().to_string_lossy().into_owned();
+            if name.ends_with(".ssd") {
                 variants.push(name);
             }
         }
         variants.sort();
-        archive.variants = variants;
-        Ok(archive)
+        Ok(Archive { dir, variants })
     }
 
     /// The .ssd of `variant`: None: SystemStructure.ssd; "Case4": Case4.ssd, or the .ssd whose

@@ -20,7 +20,6 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiImport;
 use std::collections::BTreeSet;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// A failure of the master or of an FMI call, as a message for a person.
@@ -39,6 +38,9 @@ pub struct Component {
     /// Contract name -> the model's variable and its conversion to SI (a plant mapping file,
     /// [`super::mapping`]): wherever such a name is used, the alias is meant.
     pub aliases: Coupling,
+    /// Its extraction in the cache ([`super::cache`]).
+    dir: PathBuf,
+    xml: String,
     // (instance before import: dropped first)
     instance: Option<InstanceCS>,
     import: Option<Fmi2Import>,
@@ -46,16 +48,12 @@ pub struct Component {
 }
 
 impl Component {
-    /// Reads the FMU's model description (nothing is loaded yet).
+    /// Reads the FMU's model description (nothing is loaded yet); the FMU is extracted into
+    /// the cache unless a run did so before.
     pub fn open(name: &str, path: &Path) -> Result<Self, Error> {
-        let f = std::fs::File::open(path).map_err(|e| format!("{name}: {}: {e}", path.display()))?;
-        let mut zip =
-            zip::ZipArchive::new(f).map_err(|e| format!("{name}: {}: not an FMU (zip): {e}", path.display()))?;
-        let mut xml = String::new();
-        zip.by_name("modelDescription.xml")
-            .map_err(|_| format!("{name}: {} has no modelDescription.xml", path.display()))?
-            .read_to_string(&mut xml)
-            .map_err(|e| format!("{name}: {}: {e}", path.display()))?;
+        let dir = super::cache::extracted(path).map_err(|e| format!("{name}: {e} (not an FMU?)"))?;
+        let xml = std::fs::read_to_string(dir.join("modelDescription.xml"))
+            .map_err(|_| format!("{name}: {} has no modelDescription.xml", path.display()))?;
         let md = ModelDescription::parse(&xml).map_err(|e| format!("{name}: {}: {e}", path.display()))?;
         if md.fmi_version != "2.0" {
             return Err(format!("{name}: {}: FMI {}, need 2.0", path.display(), md.fmi_version));
@@ -69,6 +67,8 @@ impl Component {
             md,
             no_feedthrough: false,
             aliases: Coupling::new(),
+            dir,
+            xml,
             instance: None,
             import: None,
             initialized: false,
@@ -118,7 +118,10 @@ impl Component {
 
     fn instantiate(&mut self) -> Result<(), Error> {
         if self.import.is_none() {
-            let imp: Fmi2Import = fmi::import::from_path(&self.path)
+            // the cached extraction, seen through a folder of links (no unzip)
+            let dir = super::cache::import_dir(&self.dir, self.md.once_per_process)
+                .map_err(|e| format!("{}: cannot import {}: {e}", self.name, self.path.display()))?;
+            let imp = Fmi2Import::new(dir, &self.xml)
                 .map_err(|e| format!("{}: cannot import {}: {e}", self.name, self.path.display()))?;
             self.import = Some(imp);
         }
