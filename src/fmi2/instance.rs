@@ -694,12 +694,15 @@ impl<M: Model> Instance<M> {
             return self.error(format!("{FUNC}: communicationStepSize = {h} s must be finite and > 0"));
         }
         let now = self.live.time;
-        let tol = (TIME_STEP_RTOL * h).max(TIME_ULPS * ulp(now.abs().max(t.abs())));
-        if !t.is_finite() || (t - now).abs() > tol {
-            return self.error(format!(
-                "{FUNC}: currentCommunicationPoint = {t} s does not match the instance's time {now} s \
-                 (tolerance {tol:.3e} s: 1e-6 of the step or 4 ulp of the time)"
-            ));
+        // (a master that sums its steps as the FMU does meets its time exactly)
+        if t != now {
+            let tol = (TIME_STEP_RTOL * h).max(TIME_ULPS * ulp(now.abs().max(t.abs())));
+            if !t.is_finite() || (t - now).abs() > tol {
+                return self.error(format!(
+                    "{FUNC}: currentCommunicationPoint = {t} s does not match the instance's time {now} s \
+                     (tolerance {tol:.3e} s: 1e-6 of the step or 4 ulp of the time)"
+                ));
+            }
         }
         let end = t + h;
         // after the instance's time, not only after the host's point (which may be a little
@@ -727,15 +730,12 @@ impl<M: Model> Instance<M> {
         let r = model.do_step(&d.values, t, h, &mut Events::to(&self.logger));
         match r {
             Ok(()) => {
+                // The outputs are computed (and checked) when they are next read, as in the
+                // Reference FMUs: a master sets new inputs before it reads a direct-feedthrough
+                // output, so outputs computed here would often be computed twice.
                 self.live.time = end;
                 self.live.outputs_stale = true;
-                match self.refresh_outputs() {
-                    Ok(()) => Status::Ok,
-                    Err(e) => {
-                        self.live.phase = Phase::Error;
-                        self.refuse(&e, &format!("{FUNC} at t = {end} s"))
-                    }
-                }
+                Status::Ok
             }
             Err(e) => {
                 self.live.phase = Phase::Error;

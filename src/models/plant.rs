@@ -117,8 +117,8 @@ impl Model for WebPlant {
     }
 
     fn check_step(&self, _v: &Values, _time: f64, h: f64) -> Result<(), ModelError> {
-        match self.plant.substeps(h) {
-            Ok(_) => Ok(()),
+        match self.plant.check_substeps(h) {
+            Ok(()) => Ok(()),
             Err(e) => Err(ModelError::error(e.to_string())),
         }
     }

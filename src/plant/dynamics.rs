@@ -119,8 +119,8 @@ impl Plant {
         let p = &self.params;
         let (R_u, R_r) = self.checked_radii(s)?;
         let (tu, tr) = self.ext_torques_at(s, R_u, R_r, u_u, u_r);
-        let J_u = p.inertia_u(R_u);
-        let J_r = p.inertia_r(R_r);
+        let J_u = self.inertia.at(p.J_fix_u, R_u);
+        let J_r = self.inertia.at(p.J_fix_r, R_r);
         let ru = Roll { b: p.b_u, c: p.C_u, c_s: p.C_su };
         let rr = Roll { b: p.b_r, c: p.C_r, c_s: p.C_sr };
         let dwu = roll_accel(J_u, s.omega_u, tu, &ru, p.omega_eps, sg_u);

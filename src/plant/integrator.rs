@@ -28,6 +28,20 @@ impl Plant {
         Ok(n as u64)
     }
 
+    /// `Ok` if [`Plant::substeps`] accepts `h` (the same test, without the count: an FMU
+    /// checks every step before it takes it).
+    #[inline]
+    pub fn check_substeps(&self, h: f64) -> Result<(), PlantError> {
+        let p = &self.params;
+        let hmax = if p.tau_lc > 0.0 && p.tau_lc < p.max_step { p.tau_lc } else { p.max_step };
+        // ceil(x) > MAX exactly when x > MAX (MAX is an integer)
+        let x = h / hmax * (1.0 - 1e-9);
+        if x.is_nan() || x > MAX_SUBSTEPS_PER_CALL as f64 {
+            return self.substeps(h).map(|_| ());
+        }
+        Ok(())
+    }
+
     /// Advance by `h` \[s\] with the inputs held, in `n = ceil(h / max_step)` equal RK4
     /// sub-steps (a ratio within 1e-9 of an integer counts as that integer, so 1 ms / 0.25 ms
     /// gives exactly 4 sub-steps; with `tau_lc > 0` the sub-step is also kept `<= tau_lc`).

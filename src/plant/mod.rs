@@ -43,14 +43,35 @@ pub use loadcell::LoadCellNoise;
 pub use params::{PlantParams, J_U0_DEFAULT, MAX_STEP_DEFAULT, MAX_STEP_MIN, TAU_LC_MIN};
 pub use state::{PlantError, PlantOutputs, PlantState};
 
-use serde::{Deserialize, Serialize};
-
 /// The plant: validated parameters plus state.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Plant {
     params: PlantParams,
+    /// Derived from `params` (the parts of the roll inertia that do not depend on the radius).
+    inertia: Inertia,
     /// The state; any finite value may be set (the integrator checks it).
     pub state: PlantState,
+}
+
+/// The constant parts of the roll inertias `J(R) = J_fix + (π ρ w / 2)(R⁴ − R_core⁴)`,
+/// computed once from the parameters (the right-hand side evaluates J_u and J_r four times per
+/// sub-step); the same doubles as [`PlantParams::inertia_u`] computes each time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Inertia {
+    pub(crate) wound: f64,
+    pub(crate) core4: f64,
+}
+
+impl Inertia {
+    fn of(p: &PlantParams) -> Inertia {
+        Inertia { wound: p.wound_coeff(), core4: params::pow4(p.R_core) }
+    }
+
+    /// `J_fix + wound (R⁴ − R_core⁴)`, in the order of [`PlantParams::inertia_u`].
+    #[inline(always)]
+    pub(crate) fn at(&self, j_fix: f64, R: f64) -> f64 {
+        j_fix + self.wound * (params::pow4(R) - self.core4)
+    }
 }
 
 impl Plant {
@@ -58,7 +79,7 @@ impl Plant {
     pub fn new(params: PlantParams) -> Result<Plant, String> {
         params.validate()?;
         let t0 = if params.web_attached { params.tension_0 } else { 0.0 };
-        Ok(Plant { params, state: PlantState::at_rest(t0) })
+        Ok(Plant { inertia: Inertia::of(&params), params, state: PlantState::at_rest(t0) })
     }
 
     /// The parameters.
@@ -73,6 +94,7 @@ impl Plant {
         use crate::params::ParamSet;
         self.params.check_only_tunables_differ(&params)?;
         params.validate()?;
+        self.inertia = Inertia::of(&params);
         self.params = params;
         Ok(())
     }

@@ -127,7 +127,7 @@ impl PlantParams {
 
     /// Coefficient `π ρ w / 2` of the wound-web inertia \[kg/m²\].
     #[inline]
-    fn wound_coeff(&self) -> f64 {
+    pub(crate) fn wound_coeff(&self) -> f64 {
         0.5 * PI * self.rho * self.w
     }
 
