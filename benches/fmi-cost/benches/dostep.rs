@@ -9,8 +9,9 @@
 //! * the slowest call either FMU accepts: one doStep at the work cap (2e6 RK4 sub-steps, 2e6
 //!   controller samples), which must stay well under the 0.5 s a host's watchdog tolerates.
 //!
-//! Each figure is the median over 7 runs of 200 000 calls, in ns per call; the load average is
-//! printed with them (timings on a shared machine vary; instruction counts do not).
+//! Each figure is the median over 7 rounds of 200 000 calls, in ns per call, the rounds
+//! interleaving the entries; the load average is printed with them (timings on a shared machine
+//! vary; instruction counts do not).
 
 use fmi_cost::{
     controller_fmu, extract_binary, plant_fmu, ControllerPlain, ControllerSequence, PlantC, PlantPlain, PlantSequence,
@@ -23,20 +24,26 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// ns per call of `f`, median of 7 x 200 000.
-fn time(label: &str, mut f: impl FnMut()) -> f64 {
+/// ns per call of each entry, the median of 7 rounds of 200 000 calls; the rounds interleave
+/// the entries (each round times every entry once), so that a drift of the machine's speed
+/// during the run falls on all of them alike and their ratios stay fair.
+fn time_all(entries: &mut [(&str, &mut dyn FnMut())]) -> Vec<f64> {
     const N: u32 = 200_000;
-    let mut runs = Vec::new();
+    let mut runs = vec![Vec::new(); entries.len()];
     for _ in 0..7 {
-        let t = Instant::now();
-        for _ in 0..N {
-            f();
+        for (i, (_, f)) in entries.iter_mut().enumerate() {
+            let t = Instant::now();
+            for _ in 0..N {
+                f();
+            }
+            runs[i].push(t.elapsed().as_nanos() as f64 / f64::from(N));
         }
-        runs.push(t.elapsed().as_nanos() as f64 / f64::from(N));
     }
-    let m = median(runs);
-    println!("{label:<70} {m:>8.1} ns/call");
-    m
+    let medians: Vec<f64> = runs.into_iter().map(median).collect();
+    for ((label, _), m) in entries.iter().zip(&medians) {
+        println!("{label:<70} {m:>8.1} ns/call");
+    }
+    medians
 }
 
 fn loadavg() -> String {
@@ -58,20 +65,23 @@ fn main() -> Result<(), String> {
     // depend on how many came before (the plant is in a steady state, the ramp never ends).
     let mut plant = PlantSequence::new(&plant_so)?;
     plant.warm_up();
-    let t_plant = time("WebPlant set(u_u, u_r) + doStep(1 ms) + get(5 outputs)", || plant.run());
-    plant.outputs()?;
     let mut ctrl = ControllerSequence::new(&ctrl_so)?;
-    let t_ctrl = time("TensionController set(6 inputs) + get(u_u, u_r) + doStep(1 ms)", || ctrl.run());
-    ctrl.outputs()?;
     let mut pp = PlantPlain::new()?;
-    let t_pp = time("plant advance(1 ms) + outputs, plain Rust", || pp.run());
-    pp.outputs()?;
     let mut cp = ControllerPlain::new()?;
-    let t_cp = time("controller outputs + sample, plain Rust", || cp.run());
     let mut c4 = PlantC::new(4);
-    let t_c4 = time("plant step in plain C, 4 RK4 sub-steps per 1 ms", || c4.run());
     let mut c10 = PlantC::new(10);
-    let t_c10 = time("plant step in plain C, 10 RK4 sub-steps per 1 ms", || c10.run());
+    let t = time_all(&mut [
+        ("WebPlant set(u_u, u_r) + doStep(1 ms) + get(5 outputs)", &mut || plant.run()),
+        ("TensionController set(6 inputs) + get(u_u, u_r) + doStep(1 ms)", &mut || ctrl.run()),
+        ("plant advance(1 ms) + outputs, plain Rust", &mut || pp.run()),
+        ("controller outputs + sample, plain Rust", &mut || cp.run()),
+        ("plant step in plain C, 4 RK4 sub-steps per 1 ms", &mut || c4.run()),
+        ("plant step in plain C, 10 RK4 sub-steps per 1 ms", &mut || c10.run()),
+    ]);
+    plant.outputs()?;
+    ctrl.outputs()?;
+    pp.outputs()?;
+    let [t_plant, t_ctrl, t_pp, t_cp, t_c4, t_c10] = t[..] else { unreachable!("six entries") };
     println!("WebPlant sequence / plain Rust step:        {:.2}x", t_plant / t_pp);
     println!("WebPlant sequence / plain C, 4 sub-steps:   {:.2}x", t_plant / t_c4);
     println!("WebPlant sequence / plain C, 10 sub-steps:  {:.2}x", t_plant / t_c10);
