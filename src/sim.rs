@@ -1,6 +1,7 @@
 //! The plant and the controller of this crate coupled directly, without FMI, exactly as the two
 //! FMUs are coupled (docs/interface.md §4): at each sample the controller reads the plant's
 //! outputs and the plant takes the controller's voltages, held for one sample period.
+#![allow(non_snake_case)] // the paper's symbols (R_u, J_u, K_pt, T_s, ...)
 
 use crate::control::{Controller, ControllerInputs, ControllerOutputs, ControllerParams, Feedback};
 use crate::plant::{Plant, PlantParams};

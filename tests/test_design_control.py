@@ -24,7 +24,7 @@ RTOL = 1e-6
 
 def _binary():
     # always ask cargo: a no-op when up to date, a rebuild when the design code changed
-    subprocess.run(["cargo", "build", "--release", "--bin", "webtension"], cwd=REPO, check=True)
+    subprocess.run(["cargo", "build", "--release", "-p", "webtension-cli", "--bin", "webtension"], cwd=REPO, check=True)
     return BIN
 
 

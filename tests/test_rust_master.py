@@ -1,4 +1,4 @@
-"""`webtension run` (the Rust master, src/master/) against the FMPy harness (master.py).
+"""`webtension run` (the Rust master, crates/core/src/) against the FMPy harness (master.py).
 
 The Rust master reads the system from dist/WebTensionSystem.ssp (the .ssd of each case and its
 .ssv parameter sets) and must give, at every communication point, the very doubles the
@@ -32,7 +32,11 @@ BIN = REPO / "target" / "release" / "webtension"
 def rust_master():
     """target/release/webtension (built by ./build-fmu; built here if missing)."""
     if not BIN.exists():
-        subprocess.run(["cargo", "build", "--release", "--locked", "--bin", "webtension"], cwd=REPO, check=True)
+        subprocess.run(
+            ["cargo", "build", "--release", "--locked", "-p", "webtension-cli", "--bin", "webtension"],
+            cwd=REPO,
+            check=True,
+        )
     return str(BIN)
 
 

@@ -4,7 +4,7 @@
 //! against. A broken invariant panics, which libFuzzer reports as a crash.
 //!
 //! Shared by the fuzz targets (`fuzz/fuzz_targets/*.rs`, nightly, AddressSanitizer) and the
-//! stable regression tests (`tests/fuzz_regressions.rs` includes this file by path), so a
+//! stable regression tests (`crates/fmi/tests/fuzz_regressions.rs` includes this file by path), so a
 //! finding replays in `cargo test` through the same code. Only `webtension`, `arbitrary` and
 //! `crc32fast` are used here.
 //!
@@ -23,8 +23,8 @@ use arbitrary::Unstructured;
 use std::ffi::{c_char, CString};
 use std::marker::PhantomData;
 use std::time::Duration;
-use webtension::__fmi_sys::fmi2 as sys;
-use webtension::fmi2::{abi, modeldesc, Model, Start, VarType};
+use webtension_fmi::__fmi_sys::fmi2 as sys;
+use webtension_fmi::fmi2::{abi, modeldesc, Model, Start, VarType};
 
 /// A clock for the time limits (the fuzz targets measure the thread's CPU time).
 pub type Clock = fn() -> Duration;
@@ -586,7 +586,7 @@ impl<M: Model> Drop for Host<M> {
 // ---- the serialized-state frame -----------------------------------------------------------
 
 /// Splits a serialized state into its header (magic, GUID length, GUID) and its payload; the
-/// payload length and CRC-32 in between are dropped (src/fmi2/instance.rs, `frame_state`).
+/// payload length and CRC-32 in between are dropped (crates/fmi/src/fmi2/instance.rs, `frame_state`).
 pub fn split_frame(bytes: &[u8]) -> Option<(&[u8], &[u8])> {
     let gl = u32::from_le_bytes(bytes.get(8..12)?.try_into().ok()?) as usize;
     let head = bytes.get(..12 + gl)?;
@@ -1111,10 +1111,10 @@ fn sequences<M: Model>(input: &str, output: &str, param: &str) -> Vec<(String, V
 }
 
 /// The seed corpus: `(target, name, input)`. Generated, not committed: `scripts/fuzz` writes
-/// it through the regression test `seed_corpus_replays_clean` (tests/fuzz_regressions.rs).
+/// it through the regression test `seed_corpus_replays_clean` (crates/fmi/tests/fuzz_regressions.rs).
 pub fn seeds() -> Vec<(&'static str, String, Vec<u8>)> {
-    use webtension::models::controller::TensionController;
-    use webtension::models::plant::WebPlant;
+    use webtension_fmi::models::controller::TensionController;
+    use webtension_fmi::models::plant::WebPlant;
     let mut out = Vec::new();
     let plant = real_states::<WebPlant>(&[("u_u", 2.0), ("u_r", 0.7)]);
     let ctrl = real_states::<TensionController>(&[("omega_u", 5.0), ("omega_r", 14.0), ("theta_u", -20.0)]);

@@ -5,8 +5,8 @@
 pub mod harness;
 
 use std::time::Duration;
-use webtension::models::controller::TensionController;
-use webtension::models::plant::WebPlant;
+use webtension_fmi::models::controller::TensionController;
+use webtension_fmi::models::plant::WebPlant;
 
 /// The CPU time of the calling thread (a loaded machine does not make a call look slow).
 pub fn thread_cpu_time() -> Duration {

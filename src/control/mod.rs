@@ -16,6 +16,7 @@
 //!
 //! Sign convention (plant eq. (1), (2)): positive `u_u` brakes the unwind roll and so raises the
 //! tension; positive `u_r` winds the web on.
+#![allow(non_snake_case)] // the paper's symbols (R_u, J_u, K_pt, T_s, ...)
 
 mod friction;
 mod observer;

@@ -32,7 +32,7 @@ const JFIX0: f64 = JU0 - 0.5 * PI * RHO0 * W0 * (RU0 * RU0 * RU0 * RU0 - RCORE *
 const T_REF0: f64 = 0.5 * G0;
 
 // Friction adaptation defaults: the rounded result of `webtension design` for the default line
-// (src/design/adaptation.rs says why each is what it is; a test checks they agree).
+// (crates/design/src/adaptation.rs says why each is what it is; a test checks they agree).
 /// Regressor filter: 20 samples of T_s (forward Euler within a few %), well below τ_o = 150 ms.
 pub const ADAPT_TAU: f64 = 0.02;
 /// Equation error: 1 % of the friction torque at the operating speed.

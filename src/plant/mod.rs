@@ -27,6 +27,7 @@
 //! `−K_u u_u = C_u + b_u ω_u`. The rewind obeys `K_r u_r = C_r + b_r ω_r`. With no web
 //! threaded, spinning a roll moves no web on or off it, so the radii (and inertias) stay at
 //! `R_u0`, `R_r0` while the angles keep counting.
+#![allow(non_snake_case)] // the paper's symbols (R_u, J_u, K_pt, T_s, ...)
 
 mod dynamics;
 mod friction;

@@ -1,4 +1,5 @@
-//! Shared by the Rust integration tests that drive the packaged FMUs in `dist/`.
+//! Shared by the Rust integration tests (of the crates under crates/, each including this file
+//! by path) that drive the packaged FMUs in `dist/`.
 
 use std::path::PathBuf;
 
@@ -9,7 +10,7 @@ use std::path::PathBuf;
 /// builds the FMUs first and sets `WEBTENSION_REQUIRE_FMUS=1`, which turns a missing FMU into
 /// a failure, so nothing is skipped in CI.
 pub fn fmu(name: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("dist").join(format!("{name}.fmu"));
+    let p = repo().join("dist").join(format!("{name}.fmu"));
     if p.exists() {
         return Some(p);
     }
@@ -18,4 +19,10 @@ pub fn fmu(name: &str) -> Option<PathBuf> {
     }
     eprintln!("SKIPPED: {} is missing (run ./build-fmu, or the README's test command)", p.display());
     None
+}
+
+/// The repository's top folder (the tests' crates lie two levels below it).
+#[allow(dead_code)] // not every test uses it
+pub fn repo() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }

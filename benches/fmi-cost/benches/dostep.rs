@@ -95,7 +95,7 @@ fn main() -> Result<(), String> {
     let s = f.do_step(0.0, cap);
     println!("WebPlant slowest accepted call: doStep of {cap} s (status {s}) took {:.3} s", t0.elapsed().as_secs_f64());
     let c = controller_fmu(&ctrl_so)?;
-    let cap = webtension::models::controller::MAX_SAMPLES_PER_CALL as f64 * 1e-3;
+    let cap = webtension_fmi::models::controller::MAX_SAMPLES_PER_CALL as f64 * 1e-3;
     let t0 = Instant::now();
     let s = c.do_step(0.0, cap);
     println!(

@@ -24,11 +24,11 @@ use std::ffi::{c_char, CString};
 use std::hint::black_box;
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use webtension::__fmi_sys::fmi2 as sys;
 use webtension::control::{Controller, ControllerInputs, ControllerParams};
-use webtension::fmi2::{modeldesc, Model};
-use webtension::models::{controller::TensionController, plant::WebPlant};
 use webtension::plant::{LoadCellNoise, Plant, PlantParams};
+use webtension_fmi::__fmi_sys::fmi2 as sys;
+use webtension_fmi::fmi2::{modeldesc, Model};
+use webtension_fmi::models::{controller::TensionController, plant::WebPlant};
 
 /// The communication step of every sequence \[s\].
 pub const H: f64 = 1e-3;

@@ -1,0 +1,37 @@
+//! The co-simulation core: a master for FMI 2.0 Co-Simulation FMUs driven by an SSP 1.0 system
+//! structure, batch studies, units, the plant contract and its mapping files. `webtension run`
+//! and `webtension sweep` (the `webtension-cli` crate) and the Python package (through
+//! `webtension-py`) use it; it is never part of an FMU.
+//!
+//! * [`cache`]: extracted FMUs and SSPs, cached by content hash (an archive is unzipped once).
+//! * [`ssp`]: the SSP subset read (`.ssd` variants, components, connectors, connections with
+//!   `ssc:LinearTransformation`, `.ssv` parameter sets, units, the default experiment).
+//! * [`md`]: what the master reads from each FMU's modelDescription.xml.
+//! * [`units`]: unit strings ("0.5 kgf") from the units.toml the Python package reads.
+//! * [`system`]: the coupled system and its step loop (the Gauss-Seidel order of the FMPy
+//!   harness, `python/webtension_cosim/master.py`, call for call).
+//! * [`mapping`]: plant mapping files (docs/plant-contract.md) and the coupling of a mapped plant.
+//! * [`setup`]: an SSP (or `--fmu` FMUs) with overrides turned into a [`system::System`] and
+//!   its start values, unit conversions on connections checked before any run.
+//! * [`output`]: trajectories as CSV or Parquet.
+//! * [`study`], [`metrics`], [`sweep`]: batch studies (docs/studies.md) and `webtension sweep`.
+//! * [`load`]: libraries loaded into the process for an FMU (`--preload`; the only `unsafe`).
+//! * [`run`]: `webtension run`: its options and the run.
+
+#![deny(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod cache;
+pub mod load;
+pub mod log;
+pub mod mapping;
+pub mod md;
+pub mod metrics;
+pub mod output;
+pub mod run;
+pub mod setup;
+pub mod ssp;
+pub mod study;
+pub mod sweep;
+pub mod system;
+pub mod units;

@@ -1,0 +1,893 @@
+//! `webtension sweep`: a batch study (docs/studies.md) run in parallel on worker threads,
+//! with the result table of `webtension-cosim sweep` (same columns, run ids, parts and
+//! resume rule), so that a study started by one master can be finished by the other.
+//!
+//! Each worker thread owns its own two FMU instances and reuses them from run to run with
+//! `fmi2Reset` (a failed run drops them: the next run starts on fresh ones). Only the main
+//! thread writes results, as they arrive: a part file every `--flush-rows` rows or 2 s.
+
+use super::metrics::{self, Profile};
+use super::output::{self, Column, Named};
+use super::setup;
+use super::study::{self, Infos, Run, Study, StudyError, Val};
+use super::system::{Component, Link, System, Value};
+use clap::Args;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// The options of `webtension sweep` (those of `webtension-cosim sweep`, `--threads` for
+/// `--workers`).
+#[derive(Args, Debug, Clone)]
+#[command(
+    after_help = "Examples:\n  webtension sweep --case Case4 --set controller.C_hat=0.8x,1.0x,1.2x --set controller.tension_ref=\"0.3 kgf,0.5 kgf\" --out s.parquet\n  webtension sweep study.toml --threads 2 --out study.parquet      (run again to resume)"
+)]
+pub struct SweepArgs {
+    /// Study file (TOML, docs/studies.md); inline options add to it.
+    pub study: Option<PathBuf>,
+    /// Base case: Case1 Case2 Case3 Case4 LC Case5 [default: Case4].
+    #[arg(long)]
+    pub case: Option<String>,
+    /// NAME=VALUE (fixed) or NAME=V1,V2,... (a grid axis); values with units ("0.5 kgf", "1.2x").
+    #[arg(long = "set", value_name = "NAME=VALUE[,VALUE...]")]
+    pub sets: Vec<String>,
+    /// NAME=LOW..HIGH: a sampled axis (with --samples).
+    #[arg(long = "sample", value_name = "NAME=LOW..HIGH")]
+    pub sample: Vec<String>,
+    /// Number of samples of the sampled axes.
+    #[arg(long)]
+    pub samples: Option<i64>,
+    /// Sampling: lhs (Latin hypercube, default) or mc (Monte Carlo).
+    #[arg(long)]
+    pub method: Option<String>,
+    /// Seed of the samples [default: 0].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Stop time, s or with a unit [default: the study file or 10 s].
+    #[arg(long)]
+    pub stop: Option<String>,
+    /// Communication step [default: the study file or 1 ms].
+    #[arg(long)]
+    pub step: Option<String>,
+    /// Trajectories to keep per run (comma-separated), in OUT.trajectories/.
+    #[arg(long)]
+    pub record: Option<String>,
+    /// Result table, .parquet.
+    #[arg(long, default_value = "study.parquet")]
+    pub out: PathBuf,
+    /// Worker threads [default: one per core].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write the rows every N runs (or 2 s).
+    #[arg(long, default_value_t = 16)]
+    pub flush_rows: usize,
+    /// Run the failed runs of an earlier attempt again.
+    #[arg(long)]
+    pub retry_failed: bool,
+    /// List the runs and their ids, run nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// No progress bar (it is off anyway when stderr is not a terminal).
+    #[arg(long)]
+    pub quiet: bool,
+    /// The plant FMU [default: DIST/WebPlant.fmu].
+    #[arg(long)]
+    pub plant: Option<PathBuf>,
+    /// The controller FMU [default: DIST/TensionController.fmu].
+    #[arg(long)]
+    pub controller: Option<PathBuf>,
+    /// Folder of the FMUs [default: $WEBTENSION_DIST or dist/].
+    #[arg(long)]
+    pub dist: Option<PathBuf>,
+    /// A plant mapping file (docs/plant-contract.md): the plant's names and units as the
+    /// contract's [default: the study's `plant_map`].
+    #[arg(long = "map", value_name = "MAP.toml")]
+    pub map: Option<PathBuf>,
+    /// Take the plant's outputs as free of its inputs (a plant that declares no dependencies).
+    #[arg(long)]
+    pub assume_no_feedthrough: bool,
+    /// A shared library to load first with RTLD_GLOBAL (the libpython of a pythonfmu plant).
+    #[arg(long, value_name = "LIBRARY")]
+    pub preload: Vec<PathBuf>,
+}
+
+fn study_of(args: &SweepArgs) -> Result<Study, StudyError> {
+    let one = |s: String| StudyError(vec![s]);
+    let mut study = match &args.study {
+        Some(p) => study::load_study(p)?,
+        None => Study {
+            name: args.out.file_stem().and_then(|s| s.to_str()).unwrap_or("study").to_string(),
+            ..Default::default()
+        },
+    };
+    let (fixed, axes) = study::inline(&args.sets, &args.sample)?;
+    if let Some(c) = &args.case {
+        study.case = c.clone();
+    }
+    for (k, v) in fixed {
+        match study.set.iter_mut().find(|(n, _)| *n == k) {
+            Some(slot) => slot.1 = v,
+            None => study.set.push((k, v)),
+        }
+    }
+    study.axes.extend(axes);
+    if let Some(n) = args.samples {
+        study.samples = n;
+    }
+    if let Some(m) = &args.method {
+        study.method = m.clone();
+    }
+    if let Some(s) = args.seed {
+        study.seed = s;
+    }
+    if let Some(s) = &args.stop {
+        study.stop_time = crate::run::seconds("--stop", s).map_err(one)?;
+    }
+    if let Some(s) = &args.step {
+        study.step_size = crate::run::seconds("--step", s).map_err(one)?;
+    }
+    if let Some(r) = &args.record {
+        study.record = r.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+    }
+    if args.assume_no_feedthrough {
+        study.assume_no_feedthrough = true;
+    }
+    Ok(study)
+}
+
+fn fmu_paths(args: &SweepArgs, study: &Study) -> Result<(PathBuf, PathBuf), String> {
+    let dist = args
+        .dist
+        .clone()
+        .or_else(|| std::env::var_os("WEBTENSION_DIST").map(PathBuf::from))
+        .unwrap_or_else(|| "dist".into());
+    let plant = args.plant.clone().or_else(|| study.plant.clone()).unwrap_or_else(|| dist.join("WebPlant.fmu"));
+    let controller = args
+        .controller
+        .clone()
+        .or_else(|| study.controller.clone())
+        .unwrap_or_else(|| dist.join("TensionController.fmu"));
+    let missing: Vec<String> =
+        [&plant, &controller].iter().filter(|p| !p.exists()).map(|p| p.display().to_string()).collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "{} not found; build the FMUs with ./build-fmu, or pass --plant/--controller or --dist",
+            missing.join(", ")
+        ));
+    }
+    Ok((plant, controller))
+}
+
+// ------------------------------------------------------------------------------ a run
+
+/// What every worker needs to run a study's runs.
+#[derive(Clone)]
+struct Settings {
+    plant: PathBuf,
+    controller: PathBuf,
+    no_feedthrough: bool,
+    coupling: super::mapping::Coupling,
+    case: String,
+    stop_time: f64,
+    step_size: f64,
+    settle_band: f64,
+    record: Vec<String>,
+}
+
+/// A result-table row.
+#[derive(Clone, Debug, Default)]
+struct Row {
+    run_id: String,
+    run_index: i64,
+    axes: Vec<(String, Val)>,
+    metrics: [Option<f64>; 9],
+    status: String,
+    error: Option<String>,
+    wall_s: Option<f64>,
+    setup_s: Option<f64>,
+    worker: Option<String>,
+}
+
+fn hostname() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|_| "localhost".into())
+}
+
+/// One worker's FMUs, reused from run to run.
+struct Runner {
+    s: Settings,
+    system: Option<System>,
+    plant_md: super::md::ModelDescription,
+    controller_md: super::md::ModelDescription,
+    worker: String,
+}
+
+fn si_to_value(md: &super::md::ModelDescription, var: &str, v: Val) -> Value {
+    match v {
+        Val::Real(x) => {
+            Value::Real(md.variable(var).and_then(|v| md.declared_unit(v)).map(|u| u.from_si(x)).unwrap_or(x))
+        }
+        Val::Int(i) => Value::Integer(i as i32),
+        Val::Bool(b) => Value::Boolean(b),
+    }
+}
+
+fn as_f64(v: Option<Val>) -> Option<f64> {
+    match v? {
+        Val::Real(x) => Some(x),
+        Val::Int(i) => Some(i as f64),
+        Val::Bool(_) => None,
+    }
+}
+
+impl Runner {
+    fn new(s: Settings, worker: String) -> Result<Self, String> {
+        let plant_md = super::mapping::view(&Component::open("plant", &s.plant)?.md, &s.coupling);
+        let controller_md = Component::open("controller", &s.controller)?.md;
+        Ok(Runner { s, system: None, plant_md, controller_md, worker })
+    }
+
+    fn system(&self) -> Result<System, String> {
+        let mut plant = Component::open("plant", &self.s.plant)?;
+        plant.no_feedthrough = self.s.no_feedthrough;
+        plant.aliases = self.s.coupling.clone();
+        let controller = Component::open("controller", &self.s.controller)?;
+        let comps = vec![plant, controller];
+        let links = study::PLANT_CONTROLLER
+            .iter()
+            .map(|(a, b)| {
+                let (si, sv) = a.split_once('.').expect("instance.var");
+                let (di, dv) = b.split_once('.').expect("instance.var");
+                let idx = |n: &str| if n == "plant" { 0 } else { 1 };
+                // a mapped plant's end: the model's variable, its value to SI and back (master.py)
+                let end = |inst: &str, var: &str| match self.s.coupling.get(var).filter(|_| inst == "plant") {
+                    Some(a) => (a.name.clone(), a.converts().then_some((a.factor, a.offset))),
+                    None => (var.to_string(), None),
+                };
+                let ((sv, sc), (dv, dc)) = (end(si, sv), end(di, dv));
+                Link {
+                    src: (idx(si), sv),
+                    dst: (idx(di), dv),
+                    conversion: super::system::Conversion { to_base: sc, from_base: dc },
+                    label: format!("{a} -> {b}"),
+                }
+            })
+            .collect();
+        let mut sys = System::new(comps, links)?;
+        let mut record: Vec<String> = metrics::NEEDS.iter().map(|s| s.to_string()).collect();
+        for r in &self.s.record {
+            if !record.contains(r) {
+                record.push(r.clone());
+            }
+        }
+        sys.prepare(&record)?;
+        Ok(sys)
+    }
+
+    /// The start values of a run (docs/studies.md, "What a run does"; scenarios.start_values),
+    /// SI, per instance, in the order they are set.
+    fn start_values(&self, run: &Run) -> (study::Values<Val>, study::Values<Val>, f64) {
+        let (p, c) = (&self.plant_md, &self.controller_md);
+        let start = |md: &super::md::ModelDescription, n: &str| md.variable(n).and_then(|v| study::start_si(md, v));
+        let get = |list: &[(String, Val)], n: &str| list.iter().find(|(k, _)| k == n).map(|(_, v)| *v);
+        let put = |list: &mut Vec<(String, Val)>, n: &str, v: Val| match list.iter_mut().find(|(k, _)| k == n) {
+            Some(slot) => slot.1 = v,
+            None => list.push((n.to_string(), v)),
+        };
+        let run_value = |n: &str| run.values.iter().find(|(k, _)| k == n).map(|(_, v)| *v);
+        let t_ref =
+            as_f64(run_value("controller.tension_ref")).or_else(|| as_f64(start(c, "tension_ref"))).unwrap_or(0.0);
+        let mut controller: Vec<(String, Val)> = Vec::new();
+        for (name, value) in study::case(&self.s.case).unwrap_or(&[]) {
+            let v = match value {
+                study::CaseValue::Num(x) => Val::Real(*x),
+                study::CaseValue::Int(i) => Val::Int(*i),
+                study::CaseValue::Bool(b) => Val::Bool(*b),
+                study::CaseValue::Nominal(var) => match start(p, var) {
+                    Some(v) => v,
+                    None => continue,
+                },
+            };
+            controller.push((name.to_string(), v));
+        }
+        let mut plant: Vec<(String, Val)> = Vec::new();
+        for (k, v) in &run.values {
+            if let Some(n) = k.strip_prefix("controller.") {
+                if n != "tension_ref" {
+                    put(&mut controller, n, *v);
+                }
+            } else if let Some(n) = k.strip_prefix("plant.") {
+                put(&mut plant, n, *v);
+            }
+        }
+        controller.retain(|(k, _)| k != "tension_ref");
+        controller.push(("tension_ref".into(), Val::Real(t_ref)));
+        let c_hat = as_f64(get(&controller, "C_hat").or_else(|| start(c, "C_hat"))).unwrap_or(0.0);
+        let c_s = as_f64(get(&plant, "C_su").or_else(|| start(p, "C_su"))).unwrap_or(c_hat);
+        let r_u0 = as_f64(get(&plant, "R_u0").or_else(|| start(p, "R_u0")).or_else(|| start(c, "R_u0"))).unwrap_or(1.0);
+        let feedback = get(&controller, "feedback").or_else(|| start(c, "feedback"));
+        let mut t0 = if feedback == Some(Val::Int(3)) { t_ref } else { t_ref + (c_s - c_hat) / r_u0 };
+        if let Some(x) = as_f64(get(&plant, "tension_0")) {
+            t0 = x;
+        } else if p.variable("tension_0").is_some() {
+            plant.push(("tension_0".into(), Val::Real(t0)));
+        }
+        if get(&controller, "tension_meas").is_none() {
+            controller.push(("tension_meas".into(), Val::Real(t0)));
+        }
+        (plant, controller, t_ref)
+    }
+
+    fn effective(&self, controller: &[(String, Val)], name: &str) -> f64 {
+        let v = controller
+            .iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| *v)
+            .or_else(|| self.controller_md.variable(name).and_then(|v| study::start_si(&self.controller_md, v)));
+        as_f64(v).unwrap_or(f64::NAN)
+    }
+
+    fn simulate(&mut self, run: &Run) -> Result<(super::system::Trajectory, [f64; 9], f64), String> {
+        let t0 = Instant::now();
+        let (plant, controller, t_ref) = self.start_values(run);
+        let starts = vec![
+            plant
+                .iter()
+                .map(|(n, v)| match (self.s.coupling.get(n), v) {
+                    // a contract name of a mapped plant: the model's variable, (x - offset) / factor
+                    (Some(a), Val::Real(x)) => (a.name.clone(), Value::Real(a.as_unit().from_si(*x))),
+                    _ => (n.clone(), si_to_value(&self.plant_md, n, *v)),
+                })
+                .collect::<Vec<_>>(),
+            controller.iter().map(|(n, v)| (n.clone(), si_to_value(&self.controller_md, n, *v))).collect::<Vec<_>>(),
+        ];
+        if self.system.is_none() {
+            self.system = Some(self.system()?);
+        }
+        let sys = self.system.as_mut().expect("made above");
+        sys.initialize(&starts, 0.0)?;
+        let setup = t0.elapsed().as_secs_f64();
+        let tr = sys.run(self.s.stop_time, self.s.step_size, false)?;
+        let tension = tr.column(1);
+        if let Some(bad) = tension.iter().position(|x| !x.is_finite()) {
+            return Err(format!(
+                "FloatingPointError: the tension diverged (not finite at t = {} s)",
+                study::py_float(tr.data[bad * tr.names.len()])
+            ));
+        }
+        let profile = Profile {
+            t_ref,
+            u_max: self.effective(&controller, "u_max"),
+            t_hold: self.effective(&controller, "t_hold"),
+            v_final: self.effective(&controller, "v_final"),
+            accel: self.effective(&controller, "accel"),
+            band: self.s.settle_band,
+        };
+        let m = metrics::metrics(&tr.column(0), &tension, &tr.column(2), &tr.column(3), &profile);
+        Ok((tr, m, setup))
+    }
+
+    fn run(&mut self, run: &Run) -> (Row, Option<super::system::Trajectory>) {
+        let t0 = Instant::now();
+        let mut row = Row {
+            run_id: run.run_id.clone(),
+            run_index: run.index as i64,
+            axes: run.axes.clone(),
+            ..Default::default()
+        };
+        let mut traj = None;
+        match self.simulate(run) {
+            Ok((tr, m, setup)) => {
+                row.metrics = m.map(Some);
+                row.status = "ok".into();
+                row.setup_s = Some(setup);
+                if !self.s.record.is_empty() {
+                    // time + the recorded names (columns after the three the metrics need)
+                    let mut names = vec!["time".to_string()];
+                    let mut cols = vec![0];
+                    for r in &self.s.record {
+                        names.push(r.clone());
+                        cols.push(1 + tr.names[1..].iter().position(|n| n == r).expect("recorded"));
+                    }
+                    let w = tr.names.len();
+                    let data = tr.data.chunks_exact(w).flat_map(|row| cols.iter().map(move |&j| row[j])).collect();
+                    traj = Some(super::system::Trajectory { names, data });
+                }
+            }
+            Err(e) => {
+                self.system = None; // the next run starts on fresh instances
+                row.metrics = [Some(f64::NAN); 9];
+                row.status = "failed".into();
+                row.error = Some(if e.starts_with("FloatingPointError") { e } else { format!("MasterError: {e}") });
+                row.setup_s = Some(f64::NAN);
+            }
+        }
+        row.wall_s = Some(t0.elapsed().as_secs_f64());
+        row.worker = Some(self.worker.clone());
+        (row, traj)
+    }
+}
+
+// ------------------------------------------------------------------------------ the table
+
+/// The result table of a study: its parts folder, what it is for, its schema.
+struct Store {
+    out: PathBuf,
+    parts: PathBuf,
+    trajectories: PathBuf,
+    axis_types: Vec<(String, super::md::VarType)>,
+    description: serde_json::Value,
+    metadata: Vec<(String, String)>,
+    pending: Vec<Row>,
+    rows_written: usize,
+    last_flush: Instant,
+}
+
+fn with_suffix(p: &Path, suffix: &str) -> PathBuf {
+    let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("study.parquet");
+    p.with_file_name(format!("{name}{suffix}"))
+}
+
+fn json_sorted(v: &serde_json::Value) -> String {
+    // serde_json's maps are sorted (BTreeMap), as Python's sort_keys=True
+    serde_json::to_string(v).expect("json")
+}
+
+fn same_number(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+impl Store {
+    fn columns(&self, rows: &[Row]) -> Vec<Named> {
+        let mut cols = vec![
+            Named {
+                name: "run_id".into(),
+                required: true,
+                column: Column::Str(rows.iter().map(|r| Some(r.run_id.clone())).collect()),
+            },
+            Named {
+                name: "run_index".into(),
+                required: false,
+                column: Column::I64(rows.iter().map(|r| Some(r.run_index)).collect()),
+            },
+        ];
+        for (name, ty) in &self.axis_types {
+            let get = |r: &Row| r.axes.iter().find(|(n, _)| n == name).map(|(_, v)| *v);
+            let column = match ty {
+                super::md::VarType::Boolean => Column::Bool(
+                    rows.iter()
+                        .map(|r| match get(r) {
+                            Some(Val::Bool(b)) => Some(b),
+                            _ => None,
+                        })
+                        .collect(),
+                ),
+                super::md::VarType::Integer | super::md::VarType::Enumeration => Column::I64(
+                    rows.iter()
+                        .map(|r| match get(r) {
+                            Some(Val::Int(i)) => Some(i),
+                            _ => None,
+                        })
+                        .collect(),
+                ),
+                _ => Column::F64(rows.iter().map(|r| as_f64(get(r))).collect()),
+            };
+            cols.push(Named { name: name.clone(), required: false, column });
+        }
+        for (j, (name, _)) in metrics::COLUMNS.iter().enumerate() {
+            cols.push(Named {
+                name: name.to_string(),
+                required: false,
+                column: Column::F64(rows.iter().map(|r| r.metrics[j]).collect()),
+            });
+        }
+        let s = |f: fn(&Row) -> Option<String>| Column::Str(rows.iter().map(f).collect());
+        cols.push(Named { name: "status".into(), required: false, column: s(|r| Some(r.status.clone())) });
+        cols.push(Named { name: "error".into(), required: false, column: s(|r| r.error.clone()) });
+        cols.push(Named {
+            name: "wall_s".into(),
+            required: false,
+            column: Column::F64(rows.iter().map(|r| r.wall_s).collect()),
+        });
+        cols.push(Named {
+            name: "setup_s".into(),
+            required: false,
+            column: Column::F64(rows.iter().map(|r| r.setup_s).collect()),
+        });
+        cols.push(Named { name: "worker".into(), required: false, column: s(|r| r.worker.clone()) });
+        cols
+    }
+
+    /// Creates or checks the parts folder; the rows already there.
+    fn open(&self) -> Result<Vec<Row>, String> {
+        std::fs::create_dir_all(&self.parts).map_err(|e| format!("{}: {e}", self.parts.display()))?;
+        for e in std::fs::read_dir(&self.parts).map_err(|e| e.to_string())?.flatten() {
+            let n = e.file_name().to_string_lossy().to_string();
+            if n.starts_with('.') && n.ends_with(".tmp") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+        let marker = self.parts.join("study.json");
+        if marker.exists() {
+            let old: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&marker).map_err(|e| e.to_string())?)
+                    .map_err(|e| format!("{}: {e}", marker.display()))?;
+            let keys = ["case", "axes", "stop_time", "step_size", "settle_band", "record"];
+            let null = serde_json::Value::Null;
+            let diff: Vec<&str> = keys
+                .iter()
+                .copied()
+                .filter(|k| !same_number(old.get(k).unwrap_or(&null), self.description.get(k).unwrap_or(&null)))
+                .collect();
+            if !diff.is_empty() {
+                let what: Vec<String> = diff
+                    .iter()
+                    .map(|k| {
+                        format!(
+                            "{k} was {}, now {}",
+                            old.get(k).unwrap_or(&null),
+                            self.description.get(k).unwrap_or(&null)
+                        )
+                    })
+                    .collect();
+                return Err(format!(
+                    "{}: its runs so far belong to another study ({} differ: {}); give another --out or remove {}",
+                    self.out.display(),
+                    diff.join(", "),
+                    what.join("; "),
+                    self.parts.display()
+                ));
+            }
+        } else {
+            if self.out.exists() {
+                // a finished table without its parts: its rows count
+                let (cols, kv) = output::read_parquet(&self.out)?;
+                output::write_parquet(&self.parts.join(format!("part-{:020}-imported.parquet", 0)), &cols, &kv)?;
+            }
+            let text = serde_json::to_string_pretty(&self.description).map_err(|e| e.to_string())? + "\n";
+            let tmp = self.parts.join(format!(".study.json.{}.tmp", std::process::id()));
+            std::fs::write(&tmp, text)
+                .and_then(|_| std::fs::rename(&tmp, &marker))
+                .map_err(|e| format!("{}: {e}", marker.display()))?;
+        }
+        self.read_parts()
+    }
+
+    fn part_files(&self) -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(&self.parts)
+            .map(|d| {
+                d.flatten()
+                    .map(|e| e.path())
+                    .filter(|p| {
+                        p.file_name()
+                            .and_then(|n| n.to_str())
+                            .is_some_and(|n| n.starts_with("part-") && n.ends_with(".parquet"))
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        v.sort();
+        v
+    }
+
+    fn read_parts(&self) -> Result<Vec<Row>, String> {
+        let mut rows = Vec::new();
+        for file in self.part_files() {
+            let (cols, _) = output::read_parquet(&file)?;
+            let col = |n: &str| cols.iter().find(|c| c.name == n).map(|c| &c.column);
+            let n = cols.first().map(|c| c.column.len()).unwrap_or(0);
+            for i in 0..n {
+                let s = |name: &str| match col(name) {
+                    Some(Column::Str(v)) => v[i].clone(),
+                    _ => None,
+                };
+                let f = |name: &str| match col(name) {
+                    Some(Column::F64(v)) => v[i],
+                    Some(Column::I64(v)) => v[i].map(|x| x as f64),
+                    _ => None,
+                };
+                let mut row = Row {
+                    run_id: s("run_id").ok_or_else(|| format!("{}: a row without a run_id", file.display()))?,
+                    run_index: match col("run_index") {
+                        Some(Column::I64(v)) => v[i].unwrap_or(-1),
+                        _ => -1,
+                    },
+                    status: s("status").unwrap_or_default(),
+                    error: s("error"),
+                    wall_s: f("wall_s"),
+                    setup_s: f("setup_s"),
+                    worker: s("worker"),
+                    ..Default::default()
+                };
+                for (j, (m, _)) in metrics::COLUMNS.iter().enumerate() {
+                    row.metrics[j] = f(m);
+                }
+                for (name, _) in &self.axis_types {
+                    let v = match col(name) {
+                        Some(Column::F64(v)) => v[i].map(Val::Real),
+                        Some(Column::I64(v)) => v[i].map(Val::Int),
+                        Some(Column::Bool(v)) => v[i].map(Val::Bool),
+                        _ => None,
+                    };
+                    if let Some(v) = v {
+                        row.axes.push((name.clone(), v));
+                    }
+                }
+                rows.push(row);
+            }
+        }
+        Ok(rows)
+    }
+
+    fn due(&self, every_rows: usize) -> bool {
+        self.pending.len() >= every_rows
+            || (!self.pending.is_empty() && self.last_flush.elapsed() >= Duration::from_secs(2))
+    }
+
+    fn flush(&mut self) -> Result<(), String> {
+        if self.pending.is_empty() {
+            return Ok(());
+        }
+        let ns = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
+        let name = format!("part-{ns:020}-{}.parquet", std::process::id());
+        output::write_parquet(&self.parts.join(name), &self.columns(&self.pending), &self.metadata)?;
+        self.rows_written += self.pending.len();
+        self.pending.clear();
+        self.last_flush = Instant::now();
+        Ok(())
+    }
+
+    fn write_trajectory(&self, run_id: &str, tr: &super::system::Trajectory) -> Result<(), String> {
+        std::fs::create_dir_all(&self.trajectories).map_err(|e| format!("{}: {e}", self.trajectories.display()))?;
+        output::write_trajectory(&self.trajectories.join(format!("{run_id}.parquet")), tr)
+    }
+
+    /// One row per run of `run_ids` (in that order), the last written of each; written to `out`.
+    fn consolidate(&self, run_ids: &[String]) -> Result<Vec<Row>, String> {
+        let rows = self.read_parts()?;
+        let mut last: BTreeMap<&str, usize> = BTreeMap::new();
+        for (i, r) in rows.iter().enumerate() {
+            last.insert(&r.run_id, i);
+        }
+        let table: Vec<Row> = run_ids.iter().filter_map(|id| last.get(id.as_str()).map(|&i| rows[i].clone())).collect();
+        output::write_parquet(&self.out, &self.columns(&table), &self.metadata)?;
+        Ok(table)
+    }
+}
+
+// ------------------------------------------------------------------------------ the sweep
+
+/// What a sweep did.
+pub struct Summary {
+    /// Rows of the table (one per run of the study).
+    pub rows: usize,
+    /// Runs made by this call.
+    pub ran: usize,
+    /// Of which failed.
+    pub failed: usize,
+    /// Wall time of the runs, s.
+    pub seconds: f64,
+    /// Worker threads.
+    pub threads: usize,
+}
+
+/// Runs `webtension sweep`; Err((message, exit code)).
+pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
+    let refused = |e: StudyError| {
+        let lines: Vec<String> = e.0.iter().map(|p| format!("  {p}")).collect();
+        format!("the study was refused before any run:\n{}", lines.join("\n"))
+    };
+    let study = study_of(args).map_err(refused)?;
+    if args.out.extension().and_then(|e| e.to_str()) != Some("parquet") {
+        return Err(format!(
+            "--out {}: the result table is Parquet; give a name ending in .parquet",
+            args.out.display()
+        ));
+    }
+    super::log::install();
+    for lib in &args.preload {
+        crate::load::preload(lib)?;
+    }
+    let (plant, controller) = fmu_paths(args, &study)?;
+    let plant_component = Component::open("plant", &plant)?;
+    let coupling = match args.map.as_ref().or(study.plant_map.as_ref()) {
+        Some(m) => setup::plant_coupling(&plant_component, m).map_err(|e| refused(StudyError(vec![e])))?,
+        None => super::mapping::Coupling::new(),
+    };
+    let pmd = super::mapping::view(&plant_component.md, &coupling);
+    let cmd = Component::open("controller", &controller)?.md;
+    let infos = Infos { plant: &pmd, controller: &cmd, coupling: &coupling };
+    let runs = study::plan(&study, &infos).map_err(refused)?;
+    if runs.is_empty() {
+        return Err(refused(StudyError(vec!["the study has no runs".into()])));
+    }
+    if args.dry_run {
+        for r in &runs {
+            let axes: Vec<String> = r.axes.iter().map(|(k, v)| format!("{k}={}", val_repr(v))).collect();
+            println!("{} {}", r.run_id, axes.join(" "));
+        }
+        eprintln!("{} runs", runs.len());
+        return Ok(Summary { rows: 0, ran: 0, failed: 0, seconds: 0.0, threads: 0 });
+    }
+    let names = study::axis_names(&study);
+    let md_of = |n: &str| if n.starts_with("plant.") { &pmd } else { &cmd };
+    let var_of = |n: &str| md_of(n).variable(n.split_once('.').map(|x| x.1).unwrap_or(n)).expect("planned");
+    let axis_types: Vec<(String, super::md::VarType)> = names.iter().map(|n| (n.clone(), var_of(n).ty)).collect();
+    let mut units: BTreeMap<String, String> =
+        metrics::COLUMNS.iter().map(|(n, u)| (n.to_string(), u.to_string())).collect();
+    units.insert("wall_s".into(), "s".into());
+    units.insert("setup_s".into(), "s".into());
+    for n in &names {
+        units.insert(n.clone(), var_of(n).unit.clone().unwrap_or_default());
+    }
+    let fixed: BTreeMap<String, serde_json::Value> = runs[0]
+        .values
+        .iter()
+        .filter(|(k, _)| !runs[0].axes.iter().any(|(a, _)| a == k))
+        .map(|(k, v)| (k.clone(), val_json(v)))
+        .collect();
+    let description = study::describe(&study);
+    let metadata = vec![
+        ("webtension.study".to_string(), json_sorted(&description)),
+        ("webtension.units".to_string(), serde_json::to_string(&units).expect("json")),
+        ("webtension.fixed".to_string(), serde_json::to_string(&fixed).expect("json")),
+    ];
+    let mut store = Store {
+        out: args.out.clone(),
+        parts: with_suffix(&args.out, ".parts"),
+        trajectories: with_suffix(&args.out, ".trajectories"),
+        axis_types,
+        description,
+        metadata,
+        pending: Vec::new(),
+        rows_written: 0,
+        last_flush: Instant::now(),
+    };
+    let have = store.open()?;
+    let done: BTreeSet<String> =
+        have.iter().filter(|r| !args.retry_failed || r.status == "ok").map(|r| r.run_id.clone()).collect();
+    let todo: Vec<Run> = runs.iter().filter(|r| !done.contains(&r.run_id)).cloned().collect();
+    let n_done = runs.len() - todo.len();
+    if n_done > 0 {
+        eprintln!(
+            "{}: {n_done} of {} runs have a row already; running the other {}",
+            args.out.display(),
+            runs.len(),
+            todo.len()
+        );
+    }
+    let threads =
+        args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    let settings = Settings {
+        plant,
+        controller,
+        no_feedthrough: study.assume_no_feedthrough,
+        coupling: coupling.clone(),
+        case: study.case.clone(),
+        stop_time: study.stop_time,
+        step_size: study.step_size,
+        settle_band: study.settle_band,
+        record: study.record.clone(),
+    };
+    let t0 = Instant::now();
+    let mut failed = 0;
+    if !todo.is_empty() {
+        let bar = if args.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+            indicatif::ProgressBar::hidden()
+        } else {
+            indicatif::ProgressBar::new(runs.len() as u64)
+        };
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "runs {bar:30} {pos}/{len} [{elapsed_precise}<{eta_precise}, {per_sec}] {msg}",
+            )
+            .expect("template"),
+        );
+        bar.set_position(n_done as u64);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("webtension-sweep-{i}"))
+            .build()
+            .map_err(|e| format!("cannot start {threads} worker threads: {e}"))?;
+        let next = AtomicUsize::new(0);
+        let stop = AtomicBool::new(false);
+        let (tx, rx) = mpsc::channel::<Result<(Row, Option<super::system::Trajectory>), String>>();
+        let host = hostname();
+        let mut result: Result<(), String> = Ok(());
+        pool.in_place_scope(|scope| {
+            for w in 0..threads {
+                let tx = tx.clone();
+                let (next, stop, todo, settings) = (&next, &stop, &todo, &settings);
+                let worker = format!("{host}:{}:{w}", std::process::id());
+                scope.spawn(move |_| {
+                    let mut runner = match Runner::new(settings.clone(), worker) {
+                        Ok(r) => r,
+                        Err(e) => {
+                            let _ = tx.send(Err(e));
+                            return;
+                        }
+                    };
+                    while !stop.load(Ordering::Relaxed) {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(run) = todo.get(i) else { break };
+                        if tx.send(Ok(runner.run(run))).is_err() {
+                            break;
+                        }
+                    }
+                });
+            }
+            drop(tx);
+            for msg in rx.iter() {
+                let step = (|| -> Result<(), String> {
+                    let (row, traj) = msg?;
+                    failed += (row.status != "ok") as usize;
+                    if let Some(tr) = &traj {
+                        store.write_trajectory(&row.run_id, tr)?;
+                    }
+                    store.pending.push(row);
+                    bar.inc(1);
+                    if failed > 0 {
+                        bar.set_message(format!("failed={failed}"));
+                    }
+                    if store.due(args.flush_rows.max(1)) {
+                        store.flush()?;
+                    }
+                    Ok(())
+                })();
+                if let Err(e) = step {
+                    stop.store(true, Ordering::Relaxed);
+                    result = Err(e);
+                    break;
+                }
+            }
+        });
+        bar.finish_and_clear();
+        store.flush()?;
+        result?;
+    }
+    let seconds = t0.elapsed().as_secs_f64();
+    let ids: Vec<String> = runs.iter().map(|r| r.run_id.clone()).collect();
+    let table = store.consolidate(&ids)?;
+    Ok(Summary { rows: table.len(), ran: todo.len(), failed, seconds, threads })
+}
+
+fn val_repr(v: &Val) -> String {
+    match v {
+        Val::Real(x) => study::py_float(*x),
+        Val::Int(i) => i.to_string(),
+        Val::Bool(b) => if *b { "True" } else { "False" }.into(),
+    }
+}
+
+fn val_json(v: &Val) -> serde_json::Value {
+    match v {
+        Val::Real(x) => serde_json::json!(x),
+        Val::Int(i) => serde_json::json!(i),
+        Val::Bool(b) => serde_json::json!(b),
+    }
+}
+
+/// `webtension sweep` as the command line runs it.
+pub fn main(args: &SweepArgs) -> Result<(), String> {
+    let s = sweep(args)?;
+    if s.threads > 0 {
+        println!(
+            "wrote {}: {} rows ({} run now on {} threads in {:.2} s, {:.0} runs/s, {} failed)",
+            args.out.display(),
+            s.rows,
+            s.ran,
+            s.threads,
+            s.seconds,
+            if s.seconds > 0.0 { s.ran as f64 / s.seconds } else { 0.0 },
+            s.failed
+        );
+    }
+    Ok(())
+}

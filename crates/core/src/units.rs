@@ -1,0 +1,254 @@
+//! Quantities a person types ("0.5 kgf", "4.9 N", "1.2x") as SI values, from the same
+//! `units.toml` the Python package reads (python/webtension_cosim/units.toml, compiled in), so
+//! the two sides cannot disagree about a factor.
+//!
+//! The rules are those of `webtension_cosim.units` (docs/studies.md): a bare number is SI in
+//! the variable's dimension; `"<number> <unit>"` is `number * factor` and the unit must have
+//! the variable's dimension; `"<number>x"` is a factor on a base value.
+
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+
+/// The order of the exponents in a dimension (FMI 2.0 `<BaseUnit>` attributes).
+pub const BASE: [&str; 8] = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
+
+/// Exponents of the SI base units, in [`BASE`] order.
+pub type Dims = [i32; 8];
+
+/// One unit: `value_SI = factor * value + offset`, and its dimension.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Unit {
+    /// The unit's name as typed.
+    pub name: String,
+    /// SI value of 1 of this unit.
+    pub factor: f64,
+    /// Added after the factor (only units declared by an FMU or an SSD may have one).
+    pub offset: f64,
+    /// Exponents of the SI base units.
+    pub dims: Dims,
+}
+
+impl Unit {
+    /// Whether both units measure the same dimension.
+    pub fn fits(&self, other: &Unit) -> bool {
+        self.dims == other.dims
+    }
+    /// A value of this unit in SI.
+    pub fn to_si(&self, x: f64) -> f64 {
+        if self.factor == 1.0 && self.offset == 0.0 {
+            x
+        } else {
+            x * self.factor + self.offset
+        }
+    }
+    /// An SI value in this unit.
+    pub fn from_si(&self, x: f64) -> f64 {
+        if self.factor == 1.0 && self.offset == 0.0 {
+            x
+        } else {
+            (x - self.offset) / self.factor
+        }
+    }
+}
+
+const UNITS_TOML: &str = include_str!("../../../python/webtension_cosim/units.toml");
+
+/// A unit from XML: `name` and its `<BaseUnit>` element (FMI 2.0's, or SSP's `ssc:BaseUnit`:
+/// the same attributes), absent: dimensionless, factor 1.
+pub fn unit_from_xml(name: String, base: Option<roxmltree::Node>) -> Result<Unit, String> {
+    let mut dims: Dims = [0; 8];
+    let (mut factor, mut offset) = (1.0, 0.0);
+    if let Some(b) = base {
+        for (i, e) in BASE.iter().enumerate() {
+            if let Some(x) = b.attribute(*e) {
+                dims[i] = x.trim().parse().map_err(|_| format!("unit {name}: {e}={x:?} is not an integer"))?;
+            }
+        }
+        let num = |a: &str, default: f64| -> Result<f64, String> {
+            b.attribute(a).map_or(Ok(default), |x| {
+                x.trim().parse().map_err(|_| format!("unit {name}: {a}={x:?} is not a number"))
+            })
+        };
+        factor = num("factor", 1.0)?;
+        offset = num("offset", 0.0)?;
+    }
+    Ok(Unit { name, factor, offset, dims })
+}
+
+/// Every unit of units.toml by name.
+pub fn table() -> &'static BTreeMap<String, Unit> {
+    static TABLE: OnceLock<BTreeMap<String, Unit>> = OnceLock::new();
+    TABLE.get_or_init(|| parse_table(UNITS_TOML).expect("units.toml (compiled in) is valid"))
+}
+
+fn parse_table(text: &str) -> Result<BTreeMap<String, Unit>, String> {
+    let doc: toml::Table = text.parse().map_err(|e| format!("units.toml: {e}"))?;
+    if doc.get("format").and_then(|v| v.as_integer()) != Some(1) {
+        return Err("units.toml: unsupported format".into());
+    }
+    let rows = doc.get("unit").and_then(|v| v.as_table()).ok_or("units.toml: no [unit] table")?;
+    let mut out = BTreeMap::new();
+    for (name, row) in rows {
+        let row = row.as_table().ok_or_else(|| format!("units.toml: {name} is not a table"))?;
+        let factor =
+            row.get("factor").and_then(|v| v.as_float()).ok_or_else(|| format!("units.toml: {name}: no factor"))?;
+        let mut dims = [0; 8];
+        for (i, b) in BASE.iter().enumerate() {
+            if let Some(e) = row.get(*b) {
+                dims[i] = e.as_integer().ok_or_else(|| format!("units.toml: {name}.{b} is not an integer"))? as i32;
+            }
+        }
+        out.insert(name.clone(), Unit { name: name.clone(), factor, offset: 0.0, dims });
+    }
+    Ok(out)
+}
+
+/// The unit `name` of units.toml, or an error naming it and the known ones.
+pub fn unit(name: &str) -> Result<&'static Unit, String> {
+    table().get(name).ok_or_else(|| {
+        format!("unknown unit '{name}' (known: {})", table().keys().cloned().collect::<Vec<_>>().join(", "))
+    })
+}
+
+/// The names of the units of units.toml with dimension `dims`.
+pub fn units_of_dimension(dims: &Dims) -> Vec<&'static str> {
+    table().values().filter(|u| &u.dims == dims).map(|u| u.name.as_str()).collect()
+}
+
+/// A dimension as text: "kg m s^-2", "dimensionless".
+pub fn describe_dims(dims: &Dims) -> String {
+    let parts: Vec<String> = BASE
+        .iter()
+        .zip(dims)
+        .filter(|(_, e)| **e != 0)
+        .map(|(b, e)| if *e == 1 { b.to_string() } else { format!("{b}^{e}") })
+        .collect();
+    if parts.is_empty() {
+        "dimensionless".into()
+    } else {
+        parts.join(" ")
+    }
+}
+
+/// What a person typed, parsed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Quantity {
+    /// The number.
+    pub number: f64,
+    /// The unit's name, if one was given.
+    pub unit: Option<String>,
+    /// `"1.2x"`: a factor on a base value.
+    pub relative: bool,
+}
+
+/// Length of the number at the start of `s` (the `_NUMBER` pattern of units.py), or None.
+fn number_len(s: &str) -> Option<usize> {
+    let b = s.as_bytes();
+    let mut i = 0;
+    if i < b.len() && (b[i] == b'+' || b[i] == b'-') {
+        i += 1;
+    }
+    let int_start = i;
+    while i < b.len() && b[i].is_ascii_digit() {
+        i += 1;
+    }
+    let int_digits = i - int_start;
+    let mut frac_digits = 0;
+    if i < b.len() && b[i] == b'.' {
+        let j = i + 1;
+        let mut k = j;
+        while k < b.len() && b[k].is_ascii_digit() {
+            k += 1;
+        }
+        frac_digits = k - j;
+        if int_digits > 0 || frac_digits > 0 {
+            i = k;
+        }
+    }
+    if int_digits == 0 && frac_digits == 0 {
+        return None;
+    }
+    if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
+        let mut k = i + 1;
+        if k < b.len() && (b[k] == b'+' || b[k] == b'-') {
+            k += 1;
+        }
+        let d = k;
+        while k < b.len() && b[k].is_ascii_digit() {
+            k += 1;
+        }
+        if k > d {
+            i = k;
+        }
+    }
+    Some(i)
+}
+
+/// Parses `"<number>"`, `"<number> <unit>"` or `"<number>x"`.
+pub fn parse(text: &str) -> Result<Quantity, String> {
+    let s = text.trim();
+    let bad = || format!("{text:?} is not a number with an optional unit (e.g. '0.5 kgf', '4.9 N', '1.2x')");
+    let n = number_len(s).ok_or_else(bad)?;
+    let number: f64 = s[..n].parse().map_err(|_| bad())?;
+    let rest = s[n..].trim();
+    match rest {
+        "" => Ok(Quantity { number, unit: None, relative: false }),
+        "x" => Ok(Quantity { number, unit: None, relative: true }),
+        u => {
+            unit(u)?;
+            Ok(Quantity { number, unit: Some(u.to_string()), relative: false })
+        }
+    }
+}
+
+/// The SI value of `q` for a variable whose declared unit is `expected` (None: none);
+/// `base` is the SI base value of a factor ("1.2x").
+pub fn si_value(q: &Quantity, expected: Option<&Unit>, base: Option<f64>) -> Result<f64, String> {
+    if q.relative {
+        let b =
+            base.ok_or_else(|| format!("{}x: a factor needs a base value, and this variable has none", q.number))?;
+        return Ok(q.number * b);
+    }
+    let Some(name) = &q.unit else { return Ok(q.number) };
+    let u = unit(name)?;
+    match expected {
+        Some(e) if !u.fits(e) => {
+            let fitting = units_of_dimension(&e.dims);
+            let mut msg = format!(
+                "unit '{name}' ({}) does not fit '{}' ({})",
+                describe_dims(&u.dims),
+                e.name,
+                describe_dims(&e.dims)
+            );
+            if !fitting.is_empty() {
+                msg += &format!("; use one of: {}", fitting.join(", "));
+            }
+            Err(msg)
+        }
+        None if u.dims != [0; 8] => Err(format!("unit '{name}' given for a variable without a unit")),
+        _ => Ok(q.number * u.factor),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kgf_is_g0_newton() {
+        let n = unit("N").unwrap();
+        assert_eq!(si_value(&parse("0.5 kgf").unwrap(), Some(n), None).unwrap(), 4.903325);
+        assert_eq!(si_value(&parse("0.5kgf").unwrap(), Some(n), None).unwrap(), 0.5 * webtension::G0);
+        assert_eq!(si_value(&parse("4.9").unwrap(), Some(n), None).unwrap(), 4.9);
+        assert_eq!(si_value(&parse("1.2x").unwrap(), Some(n), Some(2.0)).unwrap(), 1.2 * 2.0);
+    }
+
+    #[test]
+    fn a_unit_of_another_dimension_is_refused_naming_both() {
+        let e = si_value(&parse("0.5 kgf").unwrap(), Some(unit("V").unwrap()), None).unwrap_err();
+        assert!(e.contains("'kgf'") && e.contains("'V'") && e.contains("mV"), "{e}");
+        assert!(parse("3 furlong").unwrap_err().contains("unknown unit 'furlong'"));
+        assert!(parse("abc").is_err() && parse("1.2.3").is_err() && parse(".").is_err());
+        assert_eq!(parse("-.5e-3 s").unwrap().number, -0.5e-3);
+    }
+}
