@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from webtension_cosim import case5
-from webtension_cosim.scenarios import CASES, Scenario, from_kgf, start_values
-from webtension_cosim.simulation import make_system, value_at, window
+from webtension_cosim.scenarios import CASES, Scenario, from_kgf
+from webtension_cosim.simulation import make_system, scenario_start_values, value_at, window
 
 B = 4.9033e-4  # N·m·s/rad, the plant's bearing friction b_u = b_r (docs/model.md §4)
 C = 0.034323  # N·m, the plant's Coulomb friction C_u = C_r = C_su = C_sr (docs/model.md §4)
@@ -32,7 +32,7 @@ def _dev_rms(r, t_ref, t0, t1):
     return np.sqrt(np.mean((w["plant.tension"] - t_ref) ** 2))
 
 
-def test_case5_is_case4_without_friction_knowledge(plant_info, controller_info):
+def test_case5_is_case4_without_friction_knowledge(fmus):
     """Case 5 = Case 4's settings with b_hat = C_hat = 0 and friction_adaptation on; the plant starts as
     in Case 1: t(0) = t_ref + C_su/R_u0 (docs/model.md §5.2 with C_hat = 0)."""
     c4, c5 = dict(CASES["Case4"]), dict(CASES["Case5"])
@@ -40,10 +40,10 @@ def test_case5_is_case4_without_friction_knowledge(plant_info, controller_info):
     assert (c5.pop("b_hat"), c5.pop("C_hat")) == (0.0, 0.0)
     assert {k: v for k, v in c4.items() if k not in ("b_hat", "C_hat")} == c5
     for kgf in KGF:
-        sv = start_values(Scenario("Case5", t_ref=f"{kgf} kgf"), plant_info, controller_info)
+        sv = scenario_start_values(Scenario("Case5", t_ref=f"{kgf} kgf"), *fmus)
         assert sv["controller"]["friction_adaptation"] is True
         assert sv["plant"]["tension_0"] == pytest.approx(from_kgf(kgf) + C / R_U0, rel=1e-5)  # C to 5 digits
-        one = start_values(Scenario("Case1", t_ref=f"{kgf} kgf"), plant_info, controller_info)
+        one = scenario_start_values(Scenario("Case1", t_ref=f"{kgf} kgf"), *fmus)
         assert sv["plant"]["tension_0"] == one["plant"]["tension_0"]
 
 
@@ -128,13 +128,12 @@ def test_friction_scaling_keeps_static_above_coulomb(fmus):
     system = make_system(Scenario("Case4"), *fmus)
     try:
         system.run(0.01, 1e-3)
-        plant = system.components["plant"]
-        before, after = case5.scale_friction(plant, 2.0)
+        before, after = case5.scale_friction(system, 2.0)
         assert after == pytest.approx({n: 2 * v for n, v in before.items()})
-        case5.scale_friction(plant, 0.5)
-        assert {n: plant.get_value(n) for n in before} == pytest.approx(before)
+        case5.scale_friction(system, 0.5)
+        assert {n: system.get(f"plant.{n}") for n in before} == pytest.approx(before)
         with pytest.raises(Exception):  # noqa: B017 - the FMU's refusal, whatever FMPy raises for it
-            plant.set_values({"C_u": 2 * before["C_su"]})
+            system.set("plant.C_u", 2 * before["C_su"])
     finally:
         system.terminate()
 
@@ -150,7 +149,7 @@ def test_estimates_round_trip_through_a_serialized_state(fmus):
     assert first["controller.C_est"][-1] == pytest.approx(C, rel=0.10)
     slaves = {n: c.slave for n, c in system.components.items()}
     blobs = {n: bytes(s.serializeFMUstate(s.getFMUstate())) for n, s in slaves.items()}
-    clock = (system.time, system._t0, system._k, system._h)
+    clock = (system.time, system._clock)
     rest = system.run(10.0, 1e-3, record=REC)
     system.terminate()
     again = make_system(sc, *fmus)
@@ -160,7 +159,7 @@ def test_estimates_round_trip_through_a_serialized_state(fmus):
             comp.slave.setFMUstate(comp.slave.deSerializeFMUstate(blobs[n]))
         assert again.components["controller"].get_value("C_est") == first["controller.C_est"][-1]
         assert again.components["controller"].get_value("b_est") == first["controller.b_est"][-1]
-        again.time, again._t0, again._k, again._h = clock
+        again.time, again._clock = clock
         replay = again.run(10.0, 1e-3, record=REC)
     finally:
         again.terminate()

@@ -8,7 +8,8 @@ from fmpy.ssp.ssd import read_ssd, read_ssv, validate_tree
 from lxml import etree
 
 from webtension_cosim.fmuinfo import read_model_info
-from webtension_cosim.scenarios import CASES, PLANT_CONTROLLER, Scenario, start_values
+from webtension_cosim.scenarios import CASES, PLANT_CONTROLLER, Scenario
+from webtension_cosim.simulation import scenario_start_values
 from webtension_cosim.ssp import COMPONENTS, DEFAULT_CASE, variant_file, variant_name
 
 
@@ -50,7 +51,10 @@ def test_connections_are_the_interface(ssp_file):
 @pytest.mark.parametrize("case", list(CASES))
 def test_parameter_sets_are_the_cases(ssp_file, fmus, case):
     infos = {"plant": read_model_info(fmus[0]), "controller": read_model_info(fmus[1])}
-    expected = start_values(Scenario(case=case), infos["plant"], infos["controller"])
+    expected = scenario_start_values(Scenario(case=case), *fmus)
+    if case == "Case4":  # docs/model.md §5: C_hat = C = 0.35 kgf.cm, b_hat = b, t(0) = t_ref = 0.5 kgf
+        assert expected["controller"]["C_hat"] == 0.034323275 and expected["controller"]["b_hat"] == 4.903325e-4
+        assert expected["plant"]["tension_0"] == 4.903325 == expected["controller"]["tension_meas"]
     for comp, _ in COMPONENTS:
         ps = read_ssv(ssp_file, resource=f"resources/{case}_{comp}.ssv")
         got = {}

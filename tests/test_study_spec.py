@@ -1,7 +1,8 @@
-"""The study format of docs/studies.md: the worked example's runs and ids, the order of the
-runs, the sampling, and the refusals before any run."""
+"""The study format of docs/studies.md through the Python face: the worked example's file and
+document, the order of the runs, the inline and file forms, and the refusals before any run.
+The worked example's ids (with the documented GUIDs), the random numbers and the sampling are
+checked once, in the core (crates/core/tests/study_doc.rs)."""
 
-import dataclasses
 import hashlib
 import re
 import struct
@@ -9,16 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from webtension_cosim.spec import (
-    SplitMix64,
-    Study,
-    StudyError,
-    load_study,
-    plan,
-    run_document,
-    study_from_cli,
-    unit_samples,
-)
+from webtension_cosim.errors import StudyError
+from webtension_cosim.spec import Study, load_study, plan, study_from_cli
 
 REPO = Path(__file__).resolve().parent.parent
 DOC = (REPO / "docs" / "studies.md").read_text(encoding="utf-8")
@@ -31,14 +24,6 @@ def _section(title):
     return DOC[start : end if end > 0 else None]
 
 
-@pytest.fixture(scope="module")
-def example_infos(plant_info, controller_info):
-    return (
-        dataclasses.replace(plant_info, guid=GUIDS["plant"]),
-        dataclasses.replace(controller_info, guid=GUIDS["controller"]),
-    )
-
-
 def _hex(x):
     return struct.pack(">d", x).hex()
 
@@ -48,19 +33,10 @@ def test_worked_example_file_is_the_documented_one():
     assert (REPO / "docs" / "examples" / "example.toml").read_text(encoding="utf-8") == block
 
 
-def test_worked_example_runs_and_ids(example_infos):
-    section = _section("Worked example")
-    table = re.findall(r"^\| (\d+) \| `([0-9a-f]{16})` \| ([0-9.]+) \| ([0-9.]+) \|$", section, re.M)
-    assert len(table) == 4
-    runs = plan(load_study(REPO / "docs" / "examples" / "example.toml"), *example_infos)
-    assert [(str(r.index), r.run_id) for r in runs] == [(i, rid) for i, rid, _, _ in table]
-    for r, (_, _, t_ref, c_u) in zip(runs, table):
-        assert r.values == {"controller.tension_ref": float(t_ref), "plant.C_u": float(c_u)}
-
-
-def test_worked_example_canonical_document_by_hand(example_infos):
+def test_worked_example_canonical_document_by_hand():
     """The documented document, rebuilt from the rules of "Run ids" without the package,
-    hashes to the documented id; the package writes exactly that document."""
+    hashes to the documented id (that the core writes exactly that document is checked in
+    crates/core/tests/study_doc.rs)."""
     section = _section("Worked example")
     documented = re.search(r"The canonical document of run 0 \(one line\):\n\n```\n(.*?)\n```", section).group(1)
     t_ref = 0.3 * 9.80665
@@ -75,7 +51,6 @@ def test_worked_example_canonical_document_by_hand(example_infos):
     )
     assert documented == by_hand
     assert hashlib.sha256(by_hand.encode()).hexdigest()[:16] == "133b56dab53c1b2a"
-    assert run_document("Case4", {"controller.tension_ref": t_ref, "plant.C_u": c_u}, 10.0, 0.001, GUIDS) == by_hand
     assert _hex(0.001) == "3f50624dd2f1a9fc" and _hex(10.0) == "4024000000000000"
 
 
@@ -92,72 +67,49 @@ def _draws(seed, n=3):
     return out
 
 
-def test_splitmix64_reference_outputs():
-    g = SplitMix64(0)
-    assert [g.next_u64() for _ in range(3)] == [0xE220A8397B1DCDAF, 0x6E789E6AA1B965F4, 0x06C45D188009454F]
-    g = SplitMix64(7)
-    assert [g.next_double() for _ in range(3)] == _draws(7)
-
-
-@pytest.mark.parametrize("n", [1, 7, 50])
-def test_latin_hypercube_has_one_sample_per_stratum(n):
-    u = unit_samples("lhs", n, 3, seed=11)
-    for j in range(3):
-        strata = sorted(int(row[j] * n) for row in u)
-        assert strata == list(range(n))
-    assert unit_samples("lhs", n, 3, seed=11) == u  # seeded
-    assert n == 1 or unit_samples("lhs", n, 3, seed=12) != u
-
-
-def test_monte_carlo_draws_in_documented_order():
-    u = unit_samples("mc", 2, 2, seed=3)
-    assert [x for row in u for x in row] == _draws(3, 4)
-
-
-def test_grid_order_last_axis_fastest_and_duplicates_dropped(plant_info, controller_info):
+def test_grid_order_last_axis_fastest_and_duplicates_dropped(fmus):
     study = study_from_cli("Case4", ["controller.K_pt=0.04,0.05", "controller.T_f=0.01,0.02,0.01"])
-    runs = plan(study, plant_info, controller_info)
-    assert [(r.values["controller.K_pt"], r.values["controller.T_f"]) for r in runs] == [
+    runs = plan(study, *fmus).runs()
+    assert [(r["values"]["controller.K_pt"], r["values"]["controller.T_f"]) for r in runs] == [
         (0.04, 0.01),
         (0.04, 0.02),
         (0.05, 0.01),
         (0.05, 0.02),
     ]
-    assert [r.index for r in runs] == [0, 1, 2, 3]
+    assert [r["index"] for r in runs] == [0, 1, 2, 3]
 
 
-def test_ids_do_not_depend_on_how_a_value_is_typed(plant_info, controller_info):
-    a = plan(study_from_cli("Case4", ["controller.tension_ref=0.5 kgf,0.3 kgf"]), plant_info, controller_info)
-    b = plan(study_from_cli("Case4", ["controller.tension_ref=4.903325,2.941995"]), plant_info, controller_info)
-    assert [r.run_id for r in a] == [r.run_id for r in b]
-    factor = plan(study_from_cli("Case4", ["controller.C_hat=1.0x,0.5x"]), plant_info, controller_info)
-    assert factor[0].values["controller.C_hat"] == plant_info.start("C_u")
-    assert len({r.run_id for r in a + factor}) == 4
+def test_ids_do_not_depend_on_how_a_value_is_typed(fmus, plant_info):
+    a = plan(study_from_cli("Case4", ["controller.tension_ref=0.5 kgf,0.3 kgf"]), *fmus).runs()
+    b = plan(study_from_cli("Case4", ["controller.tension_ref=4.903325,2.941995"]), *fmus).runs()
+    assert [r["run_id"] for r in a] == [r["run_id"] for r in b]
+    factor = plan(study_from_cli("Case4", ["controller.C_hat=1.0x,0.5x"]), *fmus).runs()
+    assert factor[0]["values"]["controller.C_hat"] == plant_info.start("C_u")
+    assert len({r["run_id"] for r in a + factor}) == 4
 
 
-def test_inline_and_file_forms_give_the_same_runs(tmp_path, plant_info, controller_info):
+def test_inline_and_file_forms_give_the_same_runs(tmp_path, fmus):
     f = tmp_path / "s.toml"
     f.write_text(
         '[study]\ncase = "LC"\nstop_time = 5.0\n[set]\n"plant.e_u" = "1 mm"\n'
         '[[axis]]\nname = "controller.C_hat"\nvalues = ["0.8x", "1.2x"]\n'
     )
-    from_file = plan(load_study(f), plant_info, controller_info)
+    from_file = plan(load_study(f), *fmus).runs()
     inline = plan(
         study_from_cli("LC", ["plant.e_u=1 mm", "controller.C_hat=0.8x,1.2x"], stop_time=5.0),
-        plant_info,
-        controller_info,
-    )
-    assert [r.run_id for r in from_file] == [r.run_id for r in inline]
-    assert from_file[0].values["plant.e_u"] == 0.001
+        *fmus,
+    ).runs()
+    assert [r["run_id"] for r in from_file] == [r["run_id"] for r in inline]
+    assert from_file[0]["values"]["plant.e_u"] == 0.001
 
 
-def _refusal(study, plant_info, controller_info):
+def _refusal(study, fmus):
     with pytest.raises(StudyError) as e:
-        plan(study, plant_info, controller_info)
+        plan(study, *fmus)
     return e.value.problems
 
 
-def test_refusals_name_the_axis_and_the_value(plant_info, controller_info):
+def test_refusals_name_the_axis_and_the_value(fmus):
     problems = _refusal(
         study_from_cli(
             "Case4",
@@ -171,8 +123,7 @@ def test_refusals_name_the_axis_and_the_value(plant_info, controller_info):
                 "plant.tension=1,2",  # an output
             ],
         ),
-        plant_info,
-        controller_info,
+        fmus,
     )
     text = "\n".join(problems)
     assert "axis controller.C_hatt:" in text and "no variable 'C_hatt'" in text and "did you mean 'C_hat'" in text
@@ -185,20 +136,19 @@ def test_refusals_name_the_axis_and_the_value(plant_info, controller_info):
     assert len(problems) == 8  # every problem, not only the first ("yes" and "no" both)
 
 
-def test_refusals_of_ranges_steps_and_duplicates(plant_info, controller_info):
+def test_refusals_of_ranges_steps_and_duplicates(fmus):
     text = "\n".join(
         _refusal(
             study_from_cli("Case4", ["controller.C_hat=1,2"], ["controller.C_hat=0.04..0.02", "plant.C_u=1x..2x"]),
-            plant_info,
-            controller_info,
+            fmus,
         )
     )
     assert "axis controller.C_hat: given twice" in text
     assert "range low 0.04 is not below high 0.02" in text
     assert "sampled axes need samples > 0" in text
-    assert plan(Study(step_size=1.5e-3, stop_time=3.0), plant_info, controller_info)  # any step the FMUs take
+    assert plan(Study(step_size=1.5e-3, stop_time=3.0), *fmus).runs()  # any step the FMUs take
     with pytest.raises(StudyError, match="not a whole number of steps"):
-        plan(Study(stop_time=1.0005), plant_info, controller_info)
+        plan(Study(stop_time=1.0005), *fmus).runs()
 
 
 def test_unknown_keys_in_a_study_file_are_refused(tmp_path):
@@ -221,7 +171,7 @@ SSV = """<?xml version="1.0" encoding="UTF-8"?>
 """
 
 
-def test_base_from_an_ssv_file_with_axes_and_points(tmp_path, plant_info, controller_info):
+def test_base_from_an_ssv_file_with_axes_and_points(tmp_path, fmus):
     (tmp_path / "gains.ssv").write_text(SSV)
     f = tmp_path / "s.toml"
     f.write_text(
@@ -230,13 +180,13 @@ def test_base_from_an_ssv_file_with_axes_and_points(tmp_path, plant_info, contro
         '[[point]]\n"plant.C_u" = "30 mN.m"\n"plant.C_su" = "35 mN.m"\n'
         '[[point]]\n"plant.C_u" = "40 mN.m"\n"plant.C_su" = "45 mN.m"\n'
     )
-    runs = plan(load_study(f), plant_info, controller_info)
+    runs = plan(load_study(f), *fmus).runs()
     assert len(runs) == 4
     for r in runs:  # the .ssv's values are fixed values of every run, the axis replaces its K_pt
-        assert r.values["controller.T_f"] == 20 * 0.001 and r.values["controller.feedback"] == 1
-        assert set(r.axes) == {"plant.C_u", "plant.C_su", "controller.K_pt"}
+        assert r["values"]["controller.T_f"] == 20 * 0.001 and r["values"]["controller.feedback"] == 1
+        assert set(r["axes"]) == {"plant.C_u", "plant.C_su", "controller.K_pt"}
     # points outermost, then the grid; "1.0x" of K_pt is the .ssv's value
-    assert [(r.values["plant.C_u"], r.values["controller.K_pt"]) for r in runs] == [
+    assert [(r["values"]["plant.C_u"], r["values"]["controller.K_pt"]) for r in runs] == [
         (30 * 0.001, 1.0 * 0.05),
         (30 * 0.001, 2.0 * 0.05),
         (40 * 0.001, 1.0 * 0.05),

@@ -13,19 +13,17 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
+from webtension_cosim.master import System
 from webtension_cosim.metrics import COLUMNS, metrics
 from webtension_cosim.scenarios import REFERENCE_KGF, REFERENCE_TOLERANCE_KGF, to_kgf
+from webtension_cosim.simulation import run_spec, structured
 from webtension_cosim.spec import Study, plan, study_from_cli
-from webtension_cosim.sweep import settings_of, sweep
+from webtension_cosim.sweep import sweep
 from webtension_cosim.worker import Runner
 
 BIN = Path(sys.executable).parent
 CLI = [str(BIN / "webtension-cosim")]
 RECORDED = ("plant.tension", "plant.omega_u", "controller.u_u", "controller.u_r", "controller.tension_est")
-
-
-def _settings(case="Case4", stop=3.0):
-    return settings_of(Study(case=case, stop_time=stop, record=RECORDED))
 
 
 # ----------------------------------------------------------------------------- reuse
@@ -36,51 +34,57 @@ RUNS = [
     ("Case4", {"plant.e_u": 1e-3, "plant.W_u": 12.0, "controller.C_hat": 0.8 * 0.034323275}),
     ("Case1", {"controller.u_max": 2.2, "plant.noise_lc": 0.05, "plant.noise_seed": 3}),
 ]
-FAILING = ("Case4", {"plant.R_u0": 0.01})  # within its bounds, but below R_core: refused at initialization
+FAILING = {"plant.R_u0": 0.01}  # within its bounds, but below R_core: refused at initialization
 
 
-def _run(runner, case, values, stop=3.0):
-    result, *_ = runner.simulate(values, _settings(case, stop), RECORDED)
-    return result
+def _spec(fmus, case, values, stop=3.0):
+    p = plan(Study(case=case, set=values, stop_time=stop, record=RECORDED), *fmus)
+    return p.spec(p.runs()[0])
 
 
 @pytest.fixture(scope="module")
 def fresh(fmus):
     """Each run on instances of its own (no reuse)."""
-    out = []
-    for case, values in RUNS:
-        r = Runner(*fmus, reuse=False)
-        out.append(_run(r, case, values))
-        r.close()
-    return out
+    return [run_spec(_spec(fmus, case, values)) for case, values in RUNS]
 
 
 @pytest.mark.parametrize("order", [[0, 1, 2, 3], [3, 2, 1, 0, 3, 0], [2, 0, 2, 1]])
 def test_reused_instances_give_bit_identical_results_in_any_order(fmus, fresh, order):
-    runner = Runner(*fmus, reuse=True)
+    """One System, reset (fmi2Reset) with each run's start values: the run a fresh one gives."""
+    specs = [_spec(fmus, case, values) for case, values in RUNS]
+    system = System(specs[order[0]])
     try:
-        first_system = None
+        system.initialize()
+        slaves = {n: c.slave for n, c in system.components.items()}
         for n, i in enumerate(order):
-            result = _run(runner, *RUNS[i])
-            first_system = first_system or runner.system
-            assert runner.system is first_system, "the instances are reused, not made again"
+            if n:
+                system.reset(specs[i].starts)
+            result = system.run(3.0, 1e-3, record=list(RECORDED))
+            assert {n: c.slave for n, c in system.components.items()} == slaves, "reused, not made again"
             for name in result.dtype.names:
                 assert np.array_equal(result[name], fresh[i][name]), (order, n, i, name)
     finally:
-        runner.close()
+        system.terminate()
 
 
-def test_a_failed_run_is_a_row_and_the_next_run_is_unaffected(fmus, fresh):
-    runner = Runner(*fmus, reuse=True)
+@pytest.mark.parametrize("engine", ["fmpy", "native"])
+def test_a_failed_run_is_a_row_and_the_next_run_is_unaffected(fmus, fresh, engine):
+    """A run the plant refuses is a failed row with the FMU's reason; the runner's next run
+    (on fresh instances) is the run a fresh runner gives."""
+    study = Study(case="Case4", points=(FAILING, {}), stop_time=3.0, record=RECORDED)
+    p = plan(study, *fmus)
+    failing, ok = p.runs()
+    runner = Runner(p, engine)
     try:
-        _run(runner, *RUNS[0])
-        row, _ = runner.run({"index": 0, "run_id": "x", "values": FAILING[1], "axes": {}}, _settings())
-        assert row["status"] == "failed"
+        row, trajectory = runner.run(failing)
+        assert row["status"] == "failed" and trajectory is None
         assert "R_u0" in row["error"] and "R_core" in row["error"], row["error"]
         assert all(math.isnan(row[c]) for c in COLUMNS)
-        result = _run(runner, *RUNS[2])
+        row, trajectory = runner.run(ok)
+        assert row["status"] == "ok"
+        result = structured(*trajectory)
         for name in result.dtype.names:
-            assert np.array_equal(result[name], fresh[2][name]), name
+            assert np.array_equal(result[name], fresh[0][name]), name
     finally:
         runner.close()
 
@@ -88,78 +92,46 @@ def test_a_failed_run_is_a_row_and_the_next_run_is_unaffected(fmus, fresh):
 # ----------------------------------------------------------------------------- metrics
 
 
-def _synthetic(tension, u_u, h=0.5):
-    n = len(tension)
+def test_metrics_reach_python_as_the_core_computes_them():
+    """The definitions are tested in the core (crates/core/src/metrics.rs); this is the face."""
+    n = 11
     r = np.zeros(n, dtype=[("time", "f8"), ("plant.tension", "f8"), ("controller.u_u", "f8"), ("controller.u_r", "f8")])
-    r["time"] = np.arange(n) * h
-    r["plant.tension"] = tension
-    r["controller.u_u"] = u_u
-    r["controller.u_r"] = -np.asarray(u_u) / 2
-    return r
+    r["time"] = np.arange(n) * 0.5
+    r["plant.tension"] = [10, 10, 11, 10.5, 10.2, 10.0, 9.5, 9.9, 10.1, 10.0, 10.0]
+    r["controller.u_u"] = [0, 1, 2, 2, 2, 1, 0, 0, 0, 0, 2]
+    profile = {"t_ref": 10.0, "u_max": 2.0, "t_hold": 1.0, "v_final": 1.0, "accel": 1.0, "band": 0.3}
+    m = metrics(r, profile)
+    assert list(m) == list(COLUMNS)
+    assert (m["max_abs_dev"], m["saturation_time"], m["settling_time_ramp_end"]) == (1.0, 1.5, 1.5)
 
 
-def test_metrics_by_their_definitions():
-    # t = 0, 0.5, ..., 5.0; corners at 1.0 and 2.0 s; t_ref = 10 N; band 0.3 N
-    tension = [10, 10, 11, 10.5, 10.2, 10.0, 9.5, 9.9, 10.1, 10.0, 10.0]
-    u_u = [0, 1, 2, 2, 2, 1, 0, 0, 0, 0, 2]
-    m = metrics(_synthetic(tension, u_u), t_ref=10.0, u_max=2.0, t_hold=1.0, v_final=1.0, accel=1.0, band=0.3)
-    dev = np.array(tension) - 10
-    assert m["max_abs_dev"] == 1.0
-    assert m["rms_dev"] == pytest.approx(math.sqrt(np.mean(dev**2)), rel=1e-15)
-    # after the transient: t >= 2.0 + 2.0 = 4.0 s: 10.1, 10.0, 10.0
-    assert m["max_abs_dev_steady"] == abs(10.1 - 10.0)
-    assert m["rms_dev_steady"] == pytest.approx(math.sqrt((10.1 - 10.0) ** 2 / 3), rel=1e-15)
-    assert m["final_tension"] == 10.0
-    assert m["max_abs_u"] == 2.0
-    # steps starting saturated: k = 2, 3, 4 (u_u = 2); k = 10 is the last point, no step after it
-    assert m["saturation_time"] == 3 * 0.5
-    # after c1 = 1.0 over [1.0, 2.0]: |dev| = 1.0, 0.5, 0.2 -> last outside at t = 1.5, settles at 2.0
-    assert m["settling_time_ramp_start"] == 1.0
-    # after c2 = 2.0 over [2.0, 5.0]: 0.2, 0.0, 0.5, 0.1, 0.1, 0, 0 -> last outside t = 3.0, settles 3.5
-    assert m["settling_time_ramp_end"] == 1.5
-
-
-def test_metrics_not_settled_and_after_the_stop_are_nan():
-    inside = [10, 10, 10, 10.1, 10]  # t = 0 ... 2 s
-    m = metrics(_synthetic(inside, [0] * 5), t_ref=10.0, u_max=2.0, t_hold=1.0, v_final=5.0, accel=1.0)
-    assert m["settling_time_ramp_start"] == 0.0  # inside the band over [1.0, 2.0]
-    assert math.isnan(m["settling_time_ramp_end"])  # c2 = 6.0 s, after the stop
-    assert math.isnan(m["max_abs_dev_steady"])
-    tension = [10, 10, 10, 10, 11]
-    m = metrics(_synthetic(tension, [0] * 5), t_ref=10.0, u_max=2.0, t_hold=0.5, v_final=0.5, accel=1.0)
-    assert math.isnan(m["settling_time_ramp_end"])  # still outside the band at the last point
-
-
-def test_metrics_of_case4_follow_model_md(fmus):
-    runner = Runner(*fmus)
+@pytest.mark.parametrize("engine", ["fmpy", "native"])
+def test_metrics_of_case4_follow_model_md(fmus, engine):
+    p = plan(study_from_cli("Case4", ["controller.u_max=10,2.2"]), *fmus)
+    runner = Runner(p, engine)
     try:
-        s = settings_of(Study(case="Case4"))
-        row, _ = runner.run({"index": 0, "run_id": "a", "values": {}, "axes": {}}, s)
-        assert row["status"] == "ok"
-        assert abs(to_kgf(row["final_tension"]) - REFERENCE_KGF["Case4"][3]) <= REFERENCE_TOLERANCE_KGF
-        assert row["max_abs_dev_steady"] <= 0.3  # E4: inside +-0.3 N once the corners' transients are over
-        assert row["max_abs_dev"] > 0.3  # ... but not during them
-        assert row["saturation_time"] == 0.0 and row["max_abs_u"] < 10.0
-        assert 0 < row["settling_time_ramp_start"] < 2.0 and 0 <= row["settling_time_ramp_end"] < 2.0
-        low, _ = runner.run({"index": 1, "run_id": "b", "values": {"controller.u_max": 2.2}, "axes": {}}, s)
-        assert low["max_abs_u"] == 2.2 and low["saturation_time"] > 0.0
+        (row, _), (low, _) = (runner.run(r) for r in p.runs())
     finally:
         runner.close()
+    assert row["status"] == "ok"
+    assert abs(to_kgf(row["final_tension"]) - REFERENCE_KGF["Case4"][3]) <= REFERENCE_TOLERANCE_KGF
+    assert row["max_abs_dev_steady"] <= 0.3  # E4: inside +-0.3 N once the corners' transients are over
+    assert row["max_abs_dev"] > 0.3  # ... but not during them
+    assert row["saturation_time"] == 0.0 and row["max_abs_u"] < 10.0
+    assert 0 < row["settling_time_ramp_start"] < 2.0 and 0 <= row["settling_time_ramp_end"] < 2.0
+    assert low["max_abs_u"] == 2.2 and low["saturation_time"] > 0.0
 
 
 # ----------------------------------------------------------------------------- Dask
 
 
 def _serial_rows(study, fmus):
-    from webtension_cosim.fmuinfo import read_model_info
-
-    runner = Runner(*fmus, reuse=False)
+    p = plan(study, *fmus)
+    runner = Runner(p, reuse=False)
     rows = {}
-    for r in plan(study, read_model_info(fmus[0]), read_model_info(fmus[1])):
-        row, traj = runner.run(
-            {"index": r.index, "run_id": r.run_id, "values": r.values, "axes": r.axes}, settings_of(study)
-        )
-        rows[r.run_id] = (row, traj)
+    for r in p.runs():
+        row, traj = runner.run(r)
+        rows[r["run_id"]] = (row, None if traj is None else structured(*traj))
     runner.close()
     return rows
 

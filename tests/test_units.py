@@ -1,56 +1,39 @@
-"""Units: what a person types ("0.5 kgf", "4.9 N", "1.2x") becomes the SI value, or a clear error."""
-
-import math
+"""Units through the Python face: what a person types ("0.5 kgf", "1.2x") becomes the SI value the
+core gives, or the core's UnitError. The rules themselves are tested once, in the core
+(crates/core/src/units.rs)."""
 
 import pytest
 
-from webtension_cosim.fmuinfo import read_model_info
-from webtension_cosim.scenarios import Scenario, start_values
-from webtension_cosim.units import TENSION, UnitError, newton, parse, si_value, table, unit
+from webtension_cosim.scenarios import Scenario
+from webtension_cosim.simulation import scenario_start_values
+from webtension_cosim.units import UnitError, newton, si, table
 
 
-def test_kgf_is_the_standard_gravity_newton():
-    assert si_value(parse("0.5 kgf"), TENSION) == 0.5 * 9.80665
+def test_values_with_units_become_si_values():
     assert newton("0.5 kgf") == 4.903325
-    assert newton("4.9 N") == 4.9
-    assert newton("4.9N") == 4.9  # the space is optional
     assert newton(4.9) == 4.9  # a bare number is newtons
-    assert newton("250 gf") == 250 * 0.00980665
+    assert si("30 mN.m", "N.m") == 0.03
+    assert si("1.2x", "N", base=4.903325) == 1.2 * 4.903325
 
 
-def test_factor_needs_and_uses_a_base():
-    assert si_value(parse("1.2x"), TENSION, base=4.903325) == 1.2 * 4.903325
-    with pytest.raises(ValueError, match="needs a base"):
-        si_value(parse("1.2x"), TENSION)
-
-
-def test_unknown_unit_is_named():
+def test_a_bad_unit_is_the_cores_unit_error():
     with pytest.raises(UnitError, match="unknown unit 'kp'"):
-        parse("0.5 kp")
-
-
-def test_unit_of_another_dimension_is_refused_naming_both():
-    with pytest.raises(UnitError, match=r"'V' .* does not fit 'N'.*kgf"):
-        si_value(parse("2 V"), TENSION)
-
-
-def test_angular_units():
-    rad_s = unit("rad/s")
-    assert si_value(parse("60 rpm"), rad_s) == pytest.approx(2 * math.pi, rel=1e-15)
-    assert si_value(parse("180 deg"), unit("rad")) == pytest.approx(math.pi, rel=1e-15)
-    with pytest.raises(UnitError):  # rad/s is not 1/s: FMI counts rad as a base unit
-        si_value(parse("1 rad/s"), unit("m/s"))
+        newton("0.5 kp")
+    with pytest.raises(UnitError, match=r"'V' .* does not fit 'N'"):
+        newton("2 V")
 
 
 def test_every_unit_the_fmus_declare_is_in_the_table_with_their_dimension(plant_info, controller_info):
+    units = table()
     for info in (plant_info, controller_info):
         for v in info.variables.values():
             if v.unit is None:
                 continue
-            assert v.unit in table(), f"{info.model_name}.{v.name}: {v.unit!r} missing from units.toml"
-            if v.unit in info.units:
-                assert table()[v.unit].dims == info.units[v.unit].dims, v.unit
-                assert table()[v.unit].factor == info.units[v.unit].factor == 1.0, v.unit
+            assert v.unit in units, f"{info.model_name}.{v.name}: {v.unit!r} missing from the unit table"
+            if v.declared_unit is not None:
+                _, factor, _offset, dims = v.declared_unit
+                assert tuple(dims) == units[v.unit][2], v.unit
+                assert factor == units[v.unit][0] == 1.0, v.unit
 
 
 def test_scenario_t_ref_takes_units_and_bare_newtons():
@@ -59,21 +42,19 @@ def test_scenario_t_ref_takes_units_and_bare_newtons():
     assert Scenario("Case4", t_ref="0.3 kgf").t_ref_kgf == pytest.approx(0.3, rel=1e-15)
 
 
-def test_scenario_overrides_as_dict_with_units(fmus):
-    plant, controller = (read_model_info(p) for p in fmus)
+def test_scenario_overrides_as_dict_with_units(fmus, plant_info):
     sc = Scenario("Case4", plant={"e_u": "1 mm"}, controller={"C_hat": "0.8x", "u_max": "9000 mV"})
     hash(sc)  # still usable as a key
-    sv = start_values(sc, plant, controller)
+    sv = scenario_start_values(sc, *fmus)
     assert sv["plant"]["e_u"] == 1 * 0.001
-    assert sv["controller"]["C_hat"] == 0.8 * plant.start("C_u")  # the case's C_hat = plant C_u
+    assert sv["controller"]["C_hat"] == 0.8 * plant_info.start("C_u")  # the case's C_hat = plant C_u
     assert sv["controller"]["u_max"] == 9000 * 0.001
 
 
-def test_a_given_initial_tension_is_kept_and_the_load_cell_reading_follows(fmus):
-    plant, controller = (read_model_info(p) for p in fmus)
-    sv = start_values(Scenario("Case4", plant={"tension_0": "0.6 kgf"}), plant, controller)
+def test_a_given_initial_tension_is_kept_and_the_load_cell_reading_follows(fmus, plant_info):
+    sv = scenario_start_values(Scenario("Case4", plant={"tension_0": "0.6 kgf"}), *fmus)
     assert sv["plant"]["tension_0"] == 0.6 * 9.80665 == sv["controller"]["tension_meas"]
-    derived = start_values(Scenario("Case1", controller={"C_hat": 0.0}), plant, controller)
+    derived = scenario_start_values(Scenario("Case1", controller={"C_hat": 0.0}), *fmus)
     # docs/model.md §5: t(0) = t_ref + (C_su - C_hat) / R_u0 with the plant's declared C_su and R_u0
-    expected = 4.903325 + (plant.start("C_su") - 0.0) / plant.start("R_u0")
+    expected = 4.903325 + (plant_info.start("C_su") - 0.0) / plant_info.start("R_u0")
     assert derived["plant"]["tension_0"] == expected == derived["controller"]["tension_meas"]

@@ -1,44 +1,62 @@
-"""webtension-cosim: co-simulation of WebPlant.fmu and TensionController.fmu with FMPy.
+"""webtension-cosim: the co-simulation of WebPlant.fmu and TensionController.fmu, from Python.
 
-The API in one place (each name lives in a small module of its own, as in FMPy):
+The co-simulation core (the native module ``_core``, the project's Rust core) plans every run
+and study; the FMPy engine (``engine="fmpy"``, the reference, master.py) or the core's own
+engine (``engine="native"``) runs them; Dask spreads a study over processes or machines::
 
-    from webtension_cosim import Scenario, simulate, sweep, Study
+    from webtension_cosim import Scenario, Study, simulate, sweep
 
-    r = simulate(Scenario("Case4", t_ref="0.5 kgf"), "dist/WebPlant.fmu", "dist/TensionController.fmu")
-    table = sweep(Study.grid("Case4", {"controller.C_hat": ["0.8x", "1.0x", "1.2x"]}), workers=2,
-                  out="study.parquet")
+    r = simulate(Scenario("Case4", t_ref="0.5 kgf"))          # a structured array, one row per 1 ms
+    table = sweep(Study.grid("Case4", {"controller.C_hat": ["0.8x", "1.0x", "1.2x"]}),
+                  out="study.parquet", workers=2)             # a pyarrow Table
 
-See docs/studies.md for the study format, the units, the metrics and the result table.
+The FMUs come from the rule of :mod:`webtension_cosim.fmus` (an argument, ``WEBTENSION_DIST``,
+a checkout's ``dist/``, the bundled ones). docs/studies.md is the reference of the study format,
+the units, the metrics and the result table.
 """
 
-from .master import MasterError, System
-from .metrics import metrics
-from .scenarios import CASES, PLANT_CONTROLLER, RECORD, Scenario, from_kgf, start_values, to_kgf
-from .simulation import make_system, simulate, value_at, window
-from .spec import Axis, Study, StudyError, load_study, run_id
-from .sweep import sweep
+from __future__ import annotations
+
+from importlib import import_module
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "CASES",
-    "PLANT_CONTROLLER",
-    "RECORD",
-    "Axis",
-    "MasterError",
-    "Scenario",
-    "Study",
-    "StudyError",
-    "System",
-    "from_kgf",
-    "load_study",
-    "make_system",
-    "metrics",
-    "run_id",
-    "simulate",
-    "start_values",
-    "sweep",
-    "to_kgf",
-    "value_at",
-    "window",
-]
+# name -> module: imported when first used, so that importing the package stays fast (Dask,
+# matplotlib and pyarrow are loaded only by what needs them)
+_EXPORTS = {
+    "CASES": "scenarios",
+    "PLANT_CONTROLLER": "scenarios",
+    "RECORD": "scenarios",
+    "Scenario": "scenarios",
+    "from_kgf": "scenarios",
+    "to_kgf": "scenarios",
+    "simulate": "simulation",
+    "make_system": "simulation",
+    "value_at": "simulation",
+    "window": "simulation",
+    "System": "master",
+    "Axis": "spec",
+    "Study": "spec",
+    "load_study": "spec",
+    "sweep": "sweep",
+    "fmu_path": "fmus",
+    "StudyError": "errors",
+    "PlantError": "errors",
+    "UnitError": "errors",
+    "MasterError": "errors",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'webtension_cosim' has no attribute {name!r}")
+    value = getattr(import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

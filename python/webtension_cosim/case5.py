@@ -159,15 +159,15 @@ COULOMB = ("C_u", "C_r")
 STATIC = ("C_su", "C_sr")
 
 
-def scale_friction(component, factor: float) -> tuple[dict, dict]:
+def scale_friction(system, factor: float) -> tuple[dict, dict]:
     """Multiply the plant's Coulomb and static friction by ``factor`` (fmi2SetReal between two
     steps, one variable at a time); ({name: before}, {name: after})."""
     names = STATIC + COULOMB if factor >= 1.0 else COULOMB + STATIC
-    before = {n: float(component.get_value(n)) for n in names}
+    before = {n: float(system.get(f"plant.{n}")) for n in names}
     after = {}
     for n in names:
         after[n] = factor * before[n]
-        component.set_values({n: after[n]})
+        system.set(f"plant.{n}", after[n])
     return before, after
 
 
@@ -177,9 +177,9 @@ def drift_run(case, plant, controller, change: bool, d: Drift = Drift()):
     system = make_system(sc, plant, controller)
     try:
         first = system.run(d.t_change, d.step_size, record=RECORD5)
-        before = after = {n: float(system.components["plant"].get_value(n)) for n in STATIC + COULOMB}
+        before = after = {n: float(system.get(f"plant.{n}")) for n in STATIC + COULOMB}
         if change:
-            before, after = scale_friction(system.components["plant"], d.factor)
+            before, after = scale_friction(system, d.factor)
         rest = system.run(d.stop_time, d.step_size, record=RECORD5)
     finally:
         system.terminate()
@@ -480,7 +480,7 @@ def write_drift_csv(runs, path, every=10):
 def main(argv=None):
     import json
 
-    from .study import DIST, fmu_paths
+    from .fmus import fmu_path
 
     ap = argparse.ArgumentParser(
         prog="webtension-cosim case5",
@@ -503,7 +503,8 @@ def main(argv=None):
     ):
         p = sub.add_parser(name, help=text, description=text)
         p.add_argument("--out", default="out/case5", help="output folder (default out/case5)")
-        p.add_argument("--dist", default=str(DIST), help="folder with WebPlant.fmu and TensionController.fmu")
+        p.add_argument("--plant", help="the plant FMU (default: by the rule of webtension_cosim.fmus)")
+        p.add_argument("--controller", help="the controller FMU (default: by the same rule)")
         p.add_argument("--no-plots", action="store_true")
         if name == "robustness":
             p.add_argument(
@@ -512,10 +513,7 @@ def main(argv=None):
             p.add_argument("--workers", type=int, help="worker processes of a local Dask cluster (default 2)")
             p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler instead")
     args = ap.parse_args(argv)
-    plant, controller = (str(p) for p in fmu_paths(args.dist))
-    for p in (plant, controller):
-        if not Path(p).exists():
-            raise SystemExit(f"{p} is missing; run ./build-fmu")
+    plant, controller = str(fmu_path("plant", args.plant)), str(fmu_path("controller", args.controller))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.what == "drift":

@@ -30,12 +30,16 @@ from .scenarios import CASES, RECORD
 
 def _fmu_args(p):
     g = p.add_argument_group("FMUs")
-    g.add_argument(
-        "--dist", help="folder with WebPlant.fmu and TensionController.fmu (default: $WEBTENSION_DIST or dist/)"
-    )
+    g.add_argument("--dist", help="folder with WebPlant.fmu and TensionController.fmu (default: see webtension_cosim.fmus)")
     g.add_argument("--plant", help="the plant FMU (default <dist>/WebPlant.fmu); checked against the plant contract")
     g.add_argument("--controller", help="the controller FMU (default <dist>/TensionController.fmu)")
     _plant_args(g)
+    p.add_argument(
+        "--engine",
+        choices=("fmpy", "native"),
+        default="fmpy",
+        help="fmpy: the FMPy engine (the reference); native: the core's Rust engine (same doubles, faster)",
+    )
 
 
 def _plant_args(g):
@@ -54,27 +58,33 @@ def _time_args(p, stop_default=None, step_default=None):
 
 
 def _seconds(text):
-    from .units import parse, si_value, unit
+    from .units import si
 
-    return si_value(parse(text), unit("s"))
+    return si(text, "s")
 
 
-def _checked(args, study):
-    """(coupling, plant, controller) of a run or study: the plant checked (PlantError), the summary on stderr."""
-    from .sweep import checked_fmus
+def _fmus(args):
+    from .fmus import fmu_path
 
-    def log(message):
-        print(message, file=sys.stderr)
+    return fmu_path("plant", args.plant, args.dist), fmu_path("controller", args.controller, args.dist)
 
-    return checked_fmus(study, args.plant, args.controller, args.map, args.assume_no_feedthrough, log, args.dist)
+
+def _plan(args, study):
+    """The study planned by the core on the FMUs of ``args`` (a third-party plant checked first)."""
+    from .spec import plan
+
+    plant, controller = _fmus(args)
+    return plan(study, plant, controller, args.map, args.assume_no_feedthrough)
 
 
 # ------------------------------------------------------------------------------ run
 
 
 def cmd_run(args):
-    from .spec import plan, study_from_cli
-    from .sweep import settings_of
+    from .metrics import COLUMNS, UNITS
+    from .simulation import structured
+    from .spec import study_from_cli
+    from .units import G
     from .worker import Runner
 
     kw = {}
@@ -85,35 +95,27 @@ def cmd_run(args):
     study = study_from_cli(args.case, args.set or (), **kw)
     if study.axes:
         bad = ", ".join(a.name for a in study.axes)
-        raise SystemExit(f"run: one value per --set ({bad} has several; use 'webtension-cosim sweep')")
-    coupling, plant, controller = _checked(args, study)
-    runner = Runner(str(plant), str(controller), coupling=coupling)
-    if args.record:
-        record = tuple(r.strip() for r in args.record.split(","))
-    else:
-        infos = {"plant": runner.plant_info, "controller": runner.controller_info}
-        # every output the start-up study records that these FMUs have (a third-party plant may have fewer)
-        record = tuple(n for n in RECORD if n.split(".", 1)[1] in infos[n.split(".", 1)[0]].variables)
-    study = study.with_(record=record if args.out else ())
+        raise ValueError(f"one value per --set ({bad} has several; use 'webtension-cosim sweep')")
+    if args.out:
+        record = tuple(r.strip() for r in args.record.split(",")) if args.record else RECORD
+        study = study.with_(record=record)
+    p = _plan(args, study)
+    [run] = p.runs()
+    runner = Runner(p, args.engine)
     try:
-        [r] = plan(study, runner.plant_info, runner.controller_info, coupling)
-        row, trajectory = runner.run(
-            {"index": 0, "run_id": r.run_id, "values": r.values, "axes": {}}, settings_of(study)
-        )
+        row, trajectory = runner.run(run)
     finally:
         runner.close()
     if row["status"] != "ok":
-        print(f"webtension-cosim run: run {r.run_id} failed: {row['error']}", file=sys.stderr)
+        print(f"webtension-cosim run: run {run['run_id']} failed: {row['error']}", file=sys.stderr)
         return 1
     if args.out:
-        _write_trajectory(trajectory, list(record), args.out)
-        print(f"wrote {args.out}: {len(trajectory)} rows, time + {len(record)} columns")
-    from .metrics import COLUMNS
-    from .units import G
-
-    print(f"run {r.run_id}: {study.case}" + "".join(f", {k}={v!r}" for k, v in r.values.items()))
-    for name, unit in COLUMNS.items():
-        x = row[name]
+        result = structured(*trajectory)
+        _write_trajectory(result, list(result.dtype.names[1:]), args.out)
+        print(f"wrote {args.out}: {len(result)} rows, time + {len(result.dtype.names) - 1} columns")
+    print(f"run {run['run_id']}: {study.case}" + "".join(f", {k}={v!r}" for k, v in run["values"].items()))
+    for name in COLUMNS:
+        x, unit = row[name], UNITS[name]
         print(f"  {name:26} {x:10.6g} {unit}" + (f"  ({x / G:.4g} kgf)" if unit == "N" else ""))
     print(f"  {'wall_s':26} {row['wall_s']:.3f} s")
     return 0
@@ -134,7 +136,7 @@ def _write_trajectory(result, names, out):
         data = np.column_stack([result[n] for n in cols])
         np.savetxt(out, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
     else:
-        raise SystemExit(f"--out {out}: give a .csv or a .parquet file")
+        raise ValueError(f"--out {out}: give a .csv or a .parquet file")
 
 
 # ------------------------------------------------------------------------------ sweep
@@ -177,19 +179,16 @@ def _study_from_args(args):
 
 
 def cmd_sweep(args):
-    from .results import ResumeError
-    from .spec import StudyError, plan
+    from .errors import ResumeError, StudyError
     from .sweep import ClusterLost, sweep
 
     try:
         study = _study_from_args(args)
-        coupling, plant, controller = _checked(args, study)
+        plant, controller = _fmus(args)
         if args.dry_run:
-            from .fmuinfo import read_model_info
-
-            runs = plan(study, coupling.view(read_model_info(plant)), read_model_info(controller), coupling)
+            runs = _plan(args, study).runs()
             for r in runs:
-                print(r.run_id, " ".join(f"{k}={v!r}" for k, v in r.axes.items()))
+                print(r["run_id"], " ".join(f"{k}={v!r}" for k, v in r["axes"].items()))
             print(f"{len(runs)} runs", file=sys.stderr)
             return 0
         table = sweep(
@@ -197,9 +196,11 @@ def cmd_sweep(args):
             args.out,
             workers=args.workers,
             scheduler=args.scheduler,
+            engine=args.engine,
             plant=plant,
             controller=controller,
-            coupling=coupling,  # checked above
+            plant_map=args.map,
+            assume_no_feedthrough=args.assume_no_feedthrough,
             progress=False if args.quiet else None,
             batch_size=args.batch_size,
             retry_failed=args.retry_failed,
@@ -215,14 +216,16 @@ def cmd_sweep(args):
         return 2
     except ClusterLost as e:
         print(f"webtension-cosim sweep: {e}", file=sys.stderr)
-        return 3
+        return 1
     except KeyboardInterrupt:
         return 130
     print(f"wrote {args.out}: {table.num_rows} rows")
-    return _report(table, args, study, plant, controller, coupling)
+    code = _report(table, args, study, plant, controller)
+    failed = sum(s != "ok" for s in table.column("status").to_pylist())
+    return 1 if failed else code
 
 
-def _report(table, args, study=None, plant=None, controller=None, coupling=None):
+def _report(table, args, study=None, plant=None, controller=None):
     from . import report
 
     print(report.summary_text(table, args.metric, args.top))
@@ -230,26 +233,24 @@ def _report(table, args, study=None, plant=None, controller=None, coupling=None)
         return 0
     folder = Path(args.plots) if args.plots else Path(args.out).with_name(Path(args.out).stem + "_plots")
     folder.mkdir(parents=True, exist_ok=True)
-    images = [
-        report.plot_metrics_vs_axes(table, folder / "metrics_vs_axes.png"),
-        report.plot_heatmap(table, folder / "heatmap.png", args.metric),
-    ]
+    images = []
+    if table.num_rows > 1:  # one run has no axis to plot against
+        images += [
+            report.plot_metrics_vs_axes(table, folder / "metrics_vs_axes.png"),
+            report.plot_heatmap(table, folder / "heatmap.png", args.metric),
+        ]
     if study is not None:
-        from .fmuinfo import read_model_info
-        from .spec import plan
-        from .sweep import run_locally
+        from .simulation import run_spec
 
         ok, _ = report.ranked(table, args.metric)
         if ok:
-            pinfo = coupling.view(read_model_info(plant)) if coupling else read_model_info(plant)
-            runs = {r.run_id: r for r in plan(study, pinfo, read_model_info(controller), coupling)}
+            p = _plan(args, study)
+            runs = {r["run_id"]: r for r in p.runs()}
             picked = [runs[ok[0]["run_id"]]] + ([runs[ok[-1]["run_id"]]] if len(ok) > 1 else [])
-            traj = run_locally(study, picked, plant, controller, coupling=coupling)
-            labels = {picked[0].run_id: "best"} | ({picked[-1].run_id: "worst"} if len(picked) > 1 else {})
-            t_ref = {
-                r.run_id: r.values.get("controller.tension_ref", read_model_info(controller).start("tension_ref"))
-                for r in picked
-            }
+            names = ["plant.tension", "controller.v_ref", "plant.v_r"]
+            traj = {r["run_id"]: run_spec(p.spec(r, names), args.engine) for r in picked}
+            labels = {picked[0]["run_id"]: "best"} | ({picked[-1]["run_id"]: "worst"} if len(picked) > 1 else {})
+            t_ref = {r["run_id"]: p.spec(r, []).profile["t_ref"] for r in picked}
             images.append(report.plot_best_worst(traj, labels, t_ref, folder / "best_worst.png"))
     images = [p for p in images if p]
     page = report.write_html(table, images, folder / "report.html", args.metric)
@@ -302,30 +303,30 @@ def cmd_info(args):
 
 
 def cmd_check_plant(args):
-    from .contract import check_plant
+    from . import _core
 
-    report = check_plant(args.fmu, args.map, bool(args.assume_no_feedthrough))
-    if report.ok and not args.no_trial:
-        from .trial import run_trial
+    controller = args.controller
+    if controller is None and not args.no_trial:
+        from .fmus import fmu_path
 
-        controller = args.controller
-        if controller is None:
-            import os
-
-            dist = Path(args.dist or os.environ.get("WEBTENSION_DIST", "dist"))
-            controller = dist / "TensionController.fmu" if (dist / "TensionController.fmu").is_file() else None
-        run_trial(report, args.fmu, controller)
-        if report.problems:
-            report.coupling = None
-    print(report.text())
-    return 0 if report.ok else 1
+        try:
+            controller = fmu_path("controller", None, args.dist)
+        except FileNotFoundError:
+            controller = None  # the report says the trial was skipped, and why
+    ok, text = _core.check_plant(
+        str(args.fmu), args.map, bool(args.assume_no_feedthrough), None if controller is None else str(controller),
+        not args.no_trial,
+    )
+    print(text)
+    return 0 if ok else 2
 
 
 def cmd_units(args):
     from .units import describe_dims, table
 
-    for u in table().values():
-        print(f"{u.name:12} = {u.factor!r:>22} x SI   [{describe_dims(u.dims)}]")
+    for name, (factor, offset, dims) in table().items():
+        shift = f" + {offset!r}" if offset else ""
+        print(f"{name:12} SI value = {factor!r:>22} x value{shift}   [{describe_dims(dims)}]")
     return 0
 
 
@@ -446,7 +447,7 @@ def main(argv=None):
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except (FileNotFoundError, ValueError) as e:
-        from .spec import StudyError
+        from .errors import StudyError
 
         if isinstance(e, StudyError) and len(e.problems) > 1:
             print(f"webtension-cosim {args.command}: refused before any run:", file=sys.stderr)

@@ -18,7 +18,8 @@ import zipfile
 import numpy as np
 
 from .fmuinfo import read_model_info
-from .scenarios import PLANT_CONTROLLER, Scenario, start_values
+from .scenarios import PLANT_CONTROLLER, Scenario
+from .simulation import scenario_start_values
 
 DEFAULT_RECORD = ("plant.tension", "plant.omega_u", "plant.v_r", "controller.u_u", "controller.u_r")
 
@@ -102,7 +103,7 @@ def run_ecospy(plant, controller, case="Case4", stop_time=10.0, step_size=1e-3, 
     from ecospy import EcosSimulation, EcosSimulationStructure
 
     plant_info, controller_info = read_model_info(plant), read_model_info(controller)
-    starts = start_values(Scenario(case=case), plant_info, controller_info)
+    starts = scenario_start_values(Scenario(case=case), plant, controller)
     infos = {"plant": plant_info, "controller": controller_info}
     ss = EcosSimulationStructure()
     ss.add_model("plant", os.fspath(plant))

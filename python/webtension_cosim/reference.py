@@ -20,8 +20,8 @@ import sys
 
 import numpy as np
 
-from .scenarios import CASES, ECCENTRIC, RECORD, T_REF_KGF, Nominal, Scenario, from_kgf
-from .simulation import make_system
+from .scenarios import CASES, ECCENTRIC, RECORD, T_REF_KGF, Scenario, from_kgf
+from .simulation import simulate
 
 DECIMATE = 100
 
@@ -34,7 +34,9 @@ RECORDED_NOMINAL = {"C_u": 0.034323, "b_u": 4.9033e-4}
 
 def _as_recorded(case: str, scenario: Scenario) -> Scenario:
     pinned = tuple(
-        (name, RECORDED_NOMINAL[value.variable]) for name, value in CASES[case].items() if isinstance(value, Nominal)
+        (name, RECORDED_NOMINAL[value.removeprefix("plant.")])
+        for name, value in CASES[case].items()
+        if isinstance(value, str) and value.startswith("plant.")
     )
     return scenario.with_(controller=pinned + scenario.controller)
 
@@ -57,12 +59,8 @@ def digest(column: np.ndarray) -> str:
     return hashlib.sha256(np.ascontiguousarray(column, dtype="<f8").tobytes()).hexdigest()
 
 
-def run_reference(scenario: Scenario, plant, controller) -> np.ndarray:
-    system = make_system(scenario, plant, controller)
-    try:
-        return system.run(scenario.stop_time, scenario.step_size, record=RECORD)
-    finally:
-        system.terminate()
+def run_reference(scenario: Scenario, plant, controller, engine: str = "fmpy") -> np.ndarray:
+    return simulate(scenario, plant, controller, engine=engine, record=RECORD)
 
 
 def summarize(result: np.ndarray) -> dict:

@@ -1,103 +1,125 @@
-"""Run a scenario of scenarios.py with the master of master.py.
+"""Run a :class:`~webtension_cosim.scenarios.Scenario`: the core plans it, an engine runs it.
 
     from webtension_cosim import Scenario, simulate
-    result = simulate(Scenario("Case4", t_ref="0.5 kgf"), plant="dist/WebPlant.fmu",
-                      controller="dist/TensionController.fmu")
-    result["plant.tension"]   # N, one value per communication point
+    result = simulate(Scenario("Case4", t_ref="0.5 kgf"))      # the FMUs by the rule of fmus.py
+    result["plant.tension"]                                    # N, one value per communication point
 
-A plant other than WebPlant is checked against the plant contract first (contract.py) and
-coupled through its mapping file, if it needs one:
+Engines: ``"fmpy"`` (the FMPy engine of master.py, the reference) and ``"native"`` (the core's
+own Rust master, with the GIL released); both run the same spec and give the same doubles. A
+plant other than WebPlant is checked against the plant contract and coupled through its
+mapping file (docs/plant-contract.md):
 
-    simulate(Scenario("Case4"), "VendorRoll.fmu", "dist/TensionController.fmu",
-             plant_map="vendor_roll.map.toml")
-
-Nothing is cached: every call runs the FMUs (a batch of runs reuses its instances through
-sweep.py instead).
+    simulate(Scenario("Case4"), "VendorRoll.fmu", plant_map="vendor_roll.map.toml")
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 
 import numpy as np
 
-from .contract import Coupling, couple, plant_view
-from .fmuinfo import read_model_info
+from . import _core
+from .fmus import fmu_path
 from .master import System
-from .scenarios import PLANT_CONTROLLER, RECORD, Scenario, start_values
+from .scenarios import RECORD, Scenario
+
+ENGINES = ("fmpy", "native")
 
 
-def plant_coupling(plant, plant_map=None, assume_no_feedthrough=False, coupling: Coupling | None = None) -> Coupling:
-    """The plant's Coupling: ``coupling`` if given, else the contract check's (PlantError if it fails)."""
-    if coupling is not None:
-        return coupling
-    return couple(plant, plant_map, assume_no_feedthrough)[0]
+def plan(scenario: Scenario, plant=None, controller=None, plant_map=None, assume_no_feedthrough=False):
+    """The scenario as the core plans it (a one-run ``_core.Plan``): PlantError for a plant
+    that does not meet the contract, StudyError for an override that does not fit."""
+    plant, controller = fmu_path("plant", plant), fmu_path("controller", controller)
+    return _core.Plan(
+        scenario.study(), os.path.abspath(plant), os.path.abspath(controller), plant_map and str(plant_map),
+        assume_no_feedthrough,
+    )
 
 
-def scenario_start_values(scenario: Scenario, plant, controller, coupling: Coupling | None = None) -> dict:
-    """{instance: {name: value}} for ``scenario`` with these FMUs (plant values by contract name, SI)."""
-    return start_values(scenario, plant_view(plant, coupling), read_model_info(controller))
+def spec(scenario: Scenario, plant=None, controller=None, record: Sequence[str] = RECORD, **plant_options):
+    """The scenario's run as a ``_core.SystemSpec`` (what an engine executes); ``record`` keeps
+    the names the plant has (a third-party plant may lack optional outputs)."""
+    p = plan(scenario, plant, controller, **plant_options)
+    return p.spec(p.runs()[0], list(record))
+
+
+def scenario_start_values(scenario: Scenario, plant=None, controller=None, **plant_options) -> dict:
+    """{instance: {variable: value}}: the scenario's start values as the FMUs take them (the
+    models' names and units), e.g. for another master."""
+    s = spec(scenario, plant, controller, (), **plant_options)
+    names = [name for name, _, _ in s.components]
+    return {names[i]: dict(values) for i, values in enumerate(s.starts)}
 
 
 def make_system(
     scenario: Scenario,
-    plant,
-    controller,
-    scheme="gauss-seidel",
-    connections=PLANT_CONTROLLER,
-    zero_start=False,
-    plant_map=None,
-    assume_no_feedthrough=False,
-    coupling: Coupling | None = None,
-):
-    """An initialised System for ``scenario`` (the caller terminates it)."""
-    coupling = plant_coupling(plant, plant_map, assume_no_feedthrough, coupling)
-    starts = scenario_start_values(scenario, plant, controller, coupling)
-    system = System(
-        {"plant": str(plant), "controller": str(controller)},
-        connections,
-        scheme=scheme,
-        zero_start=zero_start,
-        **coupling.system_options(),
-    )
+    plant=None,
+    controller=None,
+    scheme: str = "gauss-seidel",
+    zero_start: bool = False,
+    **plant_options,
+) -> System:
+    """The FMPy engine's System for ``scenario``, initialised (the caller terminates it)."""
+    system = System(spec(scenario, plant, controller, (), **plant_options), scheme=scheme, zero_start=zero_start)
     try:
-        system.initialize(starts)
+        system.initialize()
     except Exception:
         system.terminate()
         raise
     return system
 
 
-def available(record, plant, coupling: Coupling | None = None):
-    """The names in ``record`` that the plant FMU actually has (third-party plants may offer fewer)."""
-    names = set(plant_view(plant, coupling).variables)
-    return tuple(r for r in record if not r.startswith("plant.") or r.split(".", 1)[1] in names)
+def structured(names: Sequence[str], data: bytes) -> np.ndarray:
+    """A structured array of row-major float64 ``data`` with columns ``names`` (what the core
+    gives for a trajectory)."""
+    values = np.frombuffer(data, dtype="<f8").reshape(-1, len(names))
+    out = np.empty(len(values), dtype=[(n, np.float64) for n in names])
+    for j, n in enumerate(names):
+        out[n] = values[:, j]
+    return out
+
+
+def run_spec(s, engine: str = "fmpy", scheme: str = "gauss-seidel", zero_start: bool = False) -> np.ndarray:
+    """Execute a ``_core.SystemSpec`` with ``engine``: a structured array (``time`` + its record)."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine {engine!r}: one of {', '.join(ENGINES)}")
+    if engine == "native":
+        if scheme != "gauss-seidel" or zero_start:
+            raise ValueError("the native engine couples Gauss-Seidel only")
+        return structured(*s.run_native())
+    system = System(s, scheme=scheme, zero_start=zero_start)
+    try:
+        system.initialize()
+        _, stop, step = s.times
+        return system.run(stop, step, record=[name for name, *_ in s.record])
+    finally:
+        system.terminate()
 
 
 def simulate(
     scenario: Scenario,
-    plant,
-    controller,
-    scheme="gauss-seidel",
-    record=RECORD,
-    zero_start=False,
+    plant=None,
+    controller=None,
+    *,
+    engine: str = "fmpy",
+    scheme: str = "gauss-seidel",
+    record: Sequence[str] = RECORD,
+    zero_start: bool = False,
     plant_map=None,
-    assume_no_feedthrough=False,
+    assume_no_feedthrough: bool = False,
 ) -> np.ndarray:
-    """Simulate ``scenario`` from 0 to its stop time; a structured array (``time`` + ``record``).
+    """Simulate ``scenario`` from 0 to its stop time: a structured array (``time`` + the names
+    of ``record`` the plant has).
 
-    ``scheme`` and ``zero_start`` choose the coupling (see master.System); ``plant_map`` (a
-    mapping file) and ``assume_no_feedthrough`` how the plant meets the plant contract
-    (docs/plant-contract.md).  A plant that does not meet it raises contract.PlantError.
+    ``engine`` "fmpy" or "native"; ``scheme`` and ``zero_start`` choose the FMPy engine's
+    coupling (master.System); ``plant_map`` and ``assume_no_feedthrough`` how the plant meets
+    the plant contract. Raises PlantError, StudyError, or MasterError with the FMU's message.
     """
-    plant, controller = os.path.abspath(plant), os.path.abspath(controller)
-    coupling = plant_coupling(plant, plant_map, assume_no_feedthrough)
-    record = available(tuple(record), plant, coupling)
-    system = make_system(scenario, plant, controller, scheme=scheme, zero_start=zero_start, coupling=coupling)
-    try:
-        return system.run(scenario.stop_time, scenario.step_size, record=record)
-    finally:
-        system.terminate()
+    if engine not in ENGINES:
+        raise ValueError(f"engine {engine!r}: one of {', '.join(ENGINES)}")
+    s = spec(scenario, plant, controller, record, plant_map=plant_map, assume_no_feedthrough=assume_no_feedthrough)
+    return run_spec(s, engine, scheme, zero_start)
 
 
 def value_at(result: np.ndarray, name: str, t: float) -> float:

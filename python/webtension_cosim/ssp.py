@@ -48,7 +48,8 @@ import zipfile
 from pathlib import Path
 
 from .fmuinfo import read_model_info
-from .scenarios import CASES, PLANT_CONTROLLER, Scenario, start_values
+from .scenarios import CASES, PLANT_CONTROLLER, Scenario
+from .simulation import scenario_start_values
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -199,9 +200,10 @@ def system_xml(case, infos, connected_inputs) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def case_parameters(case, infos):
-    """{component: {name: value}} of ``case`` at the default set point (0.5 kgf)."""
-    return start_values(Scenario(case=case), infos["plant"], infos["controller"])
+def case_parameters(case, fmus):
+    """{component: {name: value}} of ``case`` at the default set point (0.5 kgf), as the core
+    plans them."""
+    return scenario_start_values(Scenario(case=case), fmus["plant"], fmus["controller"])
 
 
 def write_ssp(dist, out=None) -> Path:
@@ -226,7 +228,7 @@ def write_ssp(dist, out=None) -> Path:
     with zipfile.ZipFile(tmp, "w") as zf:
         for case in CASES:
             put(variant_file(case), system_xml(case, infos, connected_inputs))
-            for comp, values in case_parameters(case, infos).items():
+            for comp, values in case_parameters(case, fmus).items():
                 put(f"resources/{case}_{comp}.ssv", parameter_set_xml(case, values, infos[comp]))
         for comp, fmu in COMPONENTS:
             put(f"resources/{fmu}", fmus[comp].read_bytes())

@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -26,26 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from . import case5
+from .fmus import fmu_path
 from .scenarios import CASES, ECCENTRIC, REFERENCE_KGF, REFERENCE_TIMES, T_REF_KGF, Scenario, from_kgf, to_kgf
 from .simulation import simulate, value_at
-
-
-def find_repo(start=None) -> Path | None:
-    """The webtension checkout: the first folder with a build-fmu from ``start`` (the current
-    folder) upwards, else the checkout this package is installed from (an editable install)."""
-    for folder in [Path(start or Path.cwd()).resolve(), *Path(start or Path.cwd()).resolve().parents]:
-        if (folder / "build-fmu").is_file():
-            return folder
-    here = Path(__file__).resolve().parents[2]
-    return here if (here / "build-fmu").is_file() else None
-
-
-REPO = find_repo()
-DIST = Path(os.environ.get("WEBTENSION_DIST", (REPO or Path.cwd()) / "dist"))
-
-
-def fmu_paths(dist=DIST):
-    return Path(dist) / "WebPlant.fmu", Path(dist) / "TensionController.fmu"
 
 
 def run_all(plant, controller, step_size=1e-3, set_points_kgf=T_REF_KGF):
@@ -118,32 +99,18 @@ def format_table(rows, step_size):
     return "\n".join(lines)
 
 
-def ensure_fmus(dist=DIST, build=True):
-    plant, controller = fmu_paths(dist)
-    if build and not (plant.exists() and controller.exists()) and REPO is not None:
-        subprocess.run([str(REPO / "build-fmu")], cwd=REPO, check=True)
-    for p in (plant, controller):
-        if not p.exists():
-            raise SystemExit(f"{p} is missing; run ./build-fmu")
-    return plant, controller
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="webtension-cosim study", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="out", help="output folder for the PNGs and the summary (default out/)")
-    ap.add_argument("--dist", default=str(DIST), help="folder with WebPlant.fmu and TensionController.fmu")
+    ap.add_argument(
+        "--dist", help="folder with WebPlant.fmu and TensionController.fmu (default: the rule of webtension_cosim.fmus)"
+    )
     ap.add_argument("--step", type=float, default=1e-3, help="communication step in s (a multiple of 1 ms)")
-    ap.add_argument("--build", action="store_true", help="run ./build-fmu first even if the FMUs exist")
-    ap.add_argument("--no-build", action="store_true", help="never run ./build-fmu")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--no-drift", action="store_true", help="leave out Case 5's drift run (3 runs of 20 s)")
     args = ap.parse_args(argv)
 
-    if args.build:
-        if REPO is None:
-            raise SystemExit("study: --build needs a webtension checkout (a folder with build-fmu)")
-        subprocess.run([str(REPO / "build-fmu")], cwd=REPO, check=True)
-    plant, controller = ensure_fmus(args.dist, build=not args.no_build)
+    plant, controller = fmu_path("plant", folder=args.dist), fmu_path("controller", folder=args.dist)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 

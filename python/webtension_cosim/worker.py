@@ -1,18 +1,18 @@
-"""What runs on a Dask worker: the runs of a study, on FMU instances that are kept and reused.
+"""What runs a study's runs: in the client or on a Dask worker, on FMU instances kept and reused.
 
-A worker process receives each FMU's bytes once (scattered by the client), writes them to
-a folder of its own, and keeps one coupled System per (plant, controller, thread).  Every
-run after the first resets that System (fmi2Reset, then the run's start values and the same
-initialisation as a fresh one), so a run costs its simulation, not its setup: no unzip, no
-dlopen, no fmi2Instantiate.  A run that fails (an FMU error, a diverging run) becomes a row
-with its error, and the System is discarded, so the next run starts on fresh instances.
+A worker gets each FMU's bytes once (scattered by the client; workers on other machines have
+no copy of the files), writes them to a folder of its own, plans the study again from the
+plan's arguments (the core reads the FMUs from its extraction cache: no unzip per run), and
+keeps one engine per (plan, thread). Every run after the first resets it (fmi2Reset, the run's
+start values, the same initialisation), so a run costs its simulation, not its setup. A run
+that fails is a row with its error (the FMU's own message), and the next run starts on fresh
+instances. The row itself, metrics and all, is the core's (``Plan.outcome``), whichever engine ran.
 """
 
 from __future__ import annotations
 
 import atexit
 import hashlib
-import math
 import os
 import shutil
 import tempfile
@@ -22,14 +22,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .contract import plant_view
-from .fmuinfo import read_model_info
+from . import _core
+from .errors import MasterError
 from .master import System
-from .metrics import COLUMNS as METRIC_COLUMNS
-from .metrics import NEEDS, metrics
-from .scenarios import PLANT_CONTROLLER, Scenario
-from .simulation import scenario_start_values
-from .units import from_declared
+
+ENGINES = ("fmpy", "native")
 
 
 @dataclass(frozen=True)
@@ -42,135 +39,80 @@ class FMURef:
 
     @classmethod
     def from_path(cls, path) -> FMURef:
-        data = open(path, "rb").read()
+        with open(path, "rb") as f:
+            data = f.read()
         return cls(os.path.basename(str(path)), hashlib.sha256(data).hexdigest(), data)
 
 
-_DIR = None
-_FILES: dict[str, str] = {}
-_LOCK = threading.Lock()
+class _Files:
+    """The FMUs this process was sent, written once each (to a folder removed at exit)."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.folder: str | None = None
+        self.paths: dict[str, str] = {}
+
+    def path(self, ref) -> str:
+        if isinstance(ref, str | os.PathLike):
+            return os.fspath(ref)
+        with self.lock:
+            path = self.paths.get(ref.sha256)
+            if path is None:
+                if self.folder is None:
+                    self.folder = tempfile.mkdtemp(prefix="webtension-worker-")
+                    atexit.register(shutil.rmtree, self.folder, True)
+                os.makedirs(os.path.join(self.folder, ref.sha256[:16]), exist_ok=True)
+                path = os.path.join(self.folder, ref.sha256[:16], ref.name)
+                with open(path + ".tmp", "wb") as f:
+                    f.write(ref.data)
+                os.replace(path + ".tmp", path)
+                self.paths[ref.sha256] = path
+            return path
+
+
+_FILES = _Files()
 _LOCAL = threading.local()
 
 
-def _cleanup():
-    if _DIR:
-        shutil.rmtree(_DIR, ignore_errors=True)
-
-
-def fmu_file(ref) -> str:
-    """The path of ``ref``'s FMU on this worker: written once per process."""
-    global _DIR
-    if isinstance(ref, str | os.PathLike):
-        return os.fspath(ref)
-    with _LOCK:
-        path = _FILES.get(ref.sha256)
-        if path is None:
-            if _DIR is None:
-                _DIR = tempfile.mkdtemp(prefix="webtension-worker-")
-                atexit.register(_cleanup)
-            folder = os.path.join(_DIR, ref.sha256[:16])
-            os.makedirs(folder, exist_ok=True)
-            path = os.path.join(folder, ref.name)
-            with open(path + ".tmp", "wb") as f:
-                f.write(ref.data)
-            os.replace(path + ".tmp", path)
-            _FILES[ref.sha256] = path
-        return path
+def _as_bytes(result: np.ndarray) -> tuple[list[str], bytes]:
+    names = list(result.dtype.names)
+    return names, np.column_stack([result[n] for n in names]).astype("<f8").tobytes()
 
 
 class Runner:
-    """Runs the runs of studies on one pair of FMUs, reusing the instances (one per thread).
+    """Runs the runs of one plan with one engine, reusing its instances."""
 
-    ``coupling`` (contract.Coupling, checked by the client) couples a third-party plant: its
-    names and units as the contract's; None couples the plant as it is.
-    """
+    def __init__(self, plan, engine: str = "fmpy", reuse: bool = True):
+        if engine not in ENGINES:
+            raise ValueError(f"engine {engine!r}: one of {', '.join(ENGINES)}")
+        self.plan, self.engine, self.reuse = plan, engine, reuse
+        self.worker = f"{os.uname().nodename}:{os.getpid()}:{threading.get_ident() % 10000}"
+        self.native = plan.runner(self.worker) if engine == "native" else None
+        self.system: System | None = None
 
-    def __init__(self, plant: str, controller: str, reuse: bool = True, coupling=None):
-        self.plant, self.controller = str(plant), str(controller)
-        self.reuse = reuse
-        self.coupling = coupling
-        self.system = None
-        self.plant_info = plant_view(self.plant, coupling)
-        self.controller_info = read_model_info(self.controller)
-        self.runs = 0
-
-    def scenario(self, values: dict, settings: dict) -> Scenario:
-        ctrl = self.controller_info
-        t_ref = values.get("controller.tension_ref")
-        if t_ref is None:
-            t_ref = from_declared(ctrl.start("tension_ref"), ctrl.declared_unit("tension_ref"))
-        plant = tuple((k.split(".", 1)[1], v) for k, v in values.items() if k.startswith("plant."))
-        controller = tuple(
-            (k.split(".", 1)[1], v)
-            for k, v in values.items()
-            if k.startswith("controller.") and k != "controller.tension_ref"
-        )
-        return Scenario(
-            case=settings["case"],
-            t_ref=t_ref,
-            step_size=settings["step_size"],
-            stop_time=settings["stop_time"],
-            plant=plant,
-            controller=controller,
-        )
-
-    def effective(self, name: str, starts: dict):
-        """The value the run gives the controller's ``name``: its start value or the FMU's default."""
-        if name in starts["controller"]:
-            return starts["controller"][name]
-        return self.controller_info.start(name)
-
-    def simulate(self, values: dict, settings: dict, record=()):
-        """(result, starts, setup seconds, simulation seconds) of one run."""
+    def run(self, run: dict) -> tuple[dict, tuple | None]:
+        """One run -> (result-table row, trajectory of the study's record as (names, bytes) or None)."""
+        if self.native is not None:
+            return self.native.run(run)
         t0 = time.perf_counter()
-        sc = self.scenario(values, settings)
-        starts = scenario_start_values(sc, self.plant, self.controller, self.coupling)
-        if self.system is None or not self.reuse:
-            self.close()
-            options = self.coupling.system_options() if self.coupling is not None else {}
-            self.system = System({"plant": self.plant, "controller": self.controller}, PLANT_CONTROLLER, **options)
-            self.system.initialize(starts)
-        else:
-            self.system.reset(starts)
-        t1 = time.perf_counter()
-        names = list(dict.fromkeys([*NEEDS, *record]))
-        result = self.system.run(sc.stop_time, sc.step_size, record=names)
-        t2 = time.perf_counter()
-        self.runs += 1
-        return result, starts, sc, t1 - t0, t2 - t1
-
-    def run(self, run: dict, settings: dict) -> tuple[dict, np.ndarray | None]:
-        """One run -> (result-table row, trajectory of ``settings['record']`` or None)."""
-        t0 = time.perf_counter()
-        row = {"run_id": run["run_id"], "run_index": run["index"], **run["axes"]}
-        record = tuple(settings.get("record", ()))
-        trajectory = None
         try:
-            result, starts, sc, setup, sim = self.simulate(run["values"], settings, record)
-            tension = result["plant.tension"]
-            if not np.all(np.isfinite(tension)):
-                bad = int(np.flatnonzero(~np.isfinite(tension))[0])
-                raise FloatingPointError(f"the tension diverged (not finite at t = {result['time'][bad]:.6g} s)")
-            m = metrics(
-                result,
-                t_ref=sc.t_ref,
-                u_max=self.effective("u_max", starts),
-                t_hold=self.effective("t_hold", starts),
-                v_final=self.effective("v_final", starts),
-                accel=self.effective("accel", starts),
-                band=settings["settle_band"],
-            )
-            row.update(m)
-            row.update(status="ok", error=None, setup_s=setup)
-            if record:
-                trajectory = result[["time", *record]]
+            spec = self.plan.spec(run)
+            if self.system is None or not self.reuse:
+                self.close()
+                self.system = System(spec)
+                self.system.initialize()
+            else:
+                self.system.reset(spec.starts)
+            t1 = time.perf_counter()
+            _, stop, step = spec.times
+            result = self.system.run(stop, step, record=[name for name, *_ in spec.record])
+            trajectory, error = _as_bytes(result), None
         except Exception as e:  # noqa: BLE001 - a failed run is a row, never a crashed study
             self.close()
-            row.update({c: math.nan for c in METRIC_COLUMNS})
-            row.update(status="failed", error=f"{type(e).__name__}: {e}", setup_s=math.nan)
-        row["wall_s"] = time.perf_counter() - t0
-        row["worker"] = f"{os.uname().nodename}:{os.getpid()}"
-        return row, trajectory
+            t1, trajectory = t0, None
+            error = str(e) if isinstance(e, MasterError) else f"{type(e).__name__}: {e}"
+            error = f"MasterError: {error}" if isinstance(e, MasterError) else error
+        return self.plan.outcome(run, trajectory, t1 - t0, time.perf_counter() - t0, self.worker, error)
 
     def close(self):
         if self.system is not None:
@@ -181,25 +123,29 @@ class Runner:
             self.system = None
 
 
-def _key(ref) -> str:
-    # (not getattr(ref, "sha256", str(ref)): the default would be made every time, and the
-    # str() of a megabyte of FMU bytes costs tens of milliseconds)
-    return ref.sha256 if isinstance(ref, FMURef) else os.fspath(ref)
-
-
-def runner_for(plant_ref, controller_ref, reuse=True, coupling=None) -> Runner:
-    """This thread's Runner for these FMUs (made on first use, then kept)."""
+def runner_for(plan_args: tuple, plant_ref, controller_ref, engine: str, reuse: bool = True) -> Runner:
+    """This thread's Runner for a plan (planned again here from its arguments, the FMUs from
+    what the client sent), made on first use, then kept."""
     cache = getattr(_LOCAL, "runners", None)
     if cache is None:
         cache = _LOCAL.runners = {}
-    key = (_key(plant_ref), _key(controller_ref), reuse, None if coupling is None else coupling.key())
+    key = (repr(plan_args[0]), _key(plant_ref), _key(controller_ref), plan_args[3:], engine, reuse)
     r = cache.get(key)
     if r is None:
-        r = cache[key] = Runner(fmu_file(plant_ref), fmu_file(controller_ref), reuse=reuse, coupling=coupling)
+        study, _, _, plant_map, assume = plan_args
+        plan = _core.Plan(study, _FILES.path(plant_ref), _FILES.path(controller_ref), plant_map, assume)
+        r = cache[key] = Runner(plan, engine, reuse)
     return r
 
 
-def run_batch(runs: list, settings: dict, plant_ref, controller_ref, reuse: bool = True, coupling=None) -> list:
+def _key(ref) -> str:
+    return ref.sha256 if isinstance(ref, FMURef) else os.fspath(ref)
+
+
+def run_batch(runs: list, plan_args: tuple, plant_ref, controller_ref, engine: str = "fmpy", reuse: bool = True):
     """The Dask task: a few runs of a study, in order, on this worker's reused instances."""
-    runner = runner_for(plant_ref, controller_ref, reuse, coupling)
-    return [runner.run(run, settings) for run in runs]
+    runner = runner_for(plan_args, plant_ref, controller_ref, engine, reuse)
+    return [runner.run(run) for run in runs]
+
+
+__all__ = ["ENGINES", "FMURef", "Runner", "run_batch", "runner_for"]

@@ -13,7 +13,10 @@
 //! * [`mapping`]: plant mapping files (docs/plant-contract.md) and the coupling of a mapped plant.
 //! * [`setup`]: an SSP (or `--fmu` FMUs) with overrides turned into a [`system::System`] and
 //!   its start values, unit conversions on connections checked before any run.
+//! * [`pair`]: the plant and the controller coupled: a run's start values and the whole run as data.
+//! * [`spec`]: a coupled run as data: what a master executes (the FMPy engine, the Rust master).
 //! * [`output`]: trajectories as CSV or Parquet.
+//! * [`system_data`]: the paper's cases, the connections, the record sets, the reference table (data).
 //! * [`study`], [`metrics`], [`sweep`]: batch studies (docs/studies.md) and `webtension sweep`.
 //! * [`load`]: libraries loaded into the process for an FMU (`--preload`; the only `unsafe`).
 //! * [`run`]: `webtension run`: its options and the run.
@@ -28,10 +31,13 @@ pub mod mapping;
 pub mod md;
 pub mod metrics;
 pub mod output;
+pub mod pair;
 pub mod run;
 pub mod setup;
+pub mod spec;
 pub mod ssp;
 pub mod study;
 pub mod sweep;
 pub mod system;
+pub mod system_data;
 pub mod units;

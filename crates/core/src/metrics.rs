@@ -1,7 +1,9 @@
-//! The metrics of one start-up run (docs/studies.md, "Metrics"), computed as numpy computes
-//! them in `webtension_cosim.metrics`, operation for operation, so that a row written by
-//! either master holds the same doubles: sums are numpy's pairwise summation (the first
-//! element, then the pairwise sum of the rest, as `np.add.reduce` does), means divide by n.
+//! The metrics of one start-up run (docs/studies.md, "Metrics"), for both faces (the
+//! `webtension` command and the Python package). Sums are numpy's pairwise summation (the
+//! first element, then the pairwise sum of the rest, as `np.add.reduce` does) and means divide
+//! by n, as the project's first, numpy implementation computed them: result tables written
+//! before hold the same doubles as the ones written now, and pairwise summation is the more
+//! accurate one over 10,001 points anyway.
 
 /// s: the web resonance rung by a corner of the profile has decayed (MODEL.md §5 E4).
 pub const TRANSIENT: f64 = 2.0;
@@ -161,5 +163,51 @@ mod tests {
         assert_eq!(np_sum(&a), 500500.0);
         assert_eq!(np_sum(&[]), 0.0);
         assert_eq!(np_sum(&[2.0]), 2.0);
+    }
+
+    /// t = 0, 0.5, ..., 0.5 (n - 1) s; u_r = -u_u / 2.
+    fn synthetic(tension: &[f64], u_u: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        ((0..tension.len()).map(|k| k as f64 * 0.5).collect(), u_u.iter().map(|u| -u / 2.0).collect())
+    }
+
+    fn profile(t_hold: f64, v_final: f64) -> Profile {
+        Profile { t_ref: 10.0, u_max: 2.0, t_hold, v_final, accel: 1.0, band: 0.3 }
+    }
+
+    #[test]
+    fn metrics_follow_their_definitions() {
+        // corners at 1.0 and 2.0 s; t_ref = 10 N; band 0.3 N
+        let tension = [10.0, 10.0, 11.0, 10.5, 10.2, 10.0, 9.5, 9.9, 10.1, 10.0, 10.0];
+        let u_u = [0.0, 1.0, 2.0, 2.0, 2.0, 1.0, 0.0, 0.0, 0.0, 0.0, 2.0];
+        let (t, u_r) = synthetic(&tension, &u_u);
+        let m = metrics(&t, &tension, &u_u, &u_r, &profile(1.0, 1.0));
+        let dev: Vec<f64> = tension.iter().map(|x| x - 10.0).collect();
+        let rms = (dev.iter().map(|d| d * d).sum::<f64>() / dev.len() as f64).sqrt();
+        assert_eq!(m[0], 1.0, "max_abs_dev");
+        assert!((m[1] - rms).abs() <= 1e-15 * rms, "rms_dev {} {rms}", m[1]);
+        // after the transient: t >= 2.0 + 2.0 = 4.0 s: 10.1, 10.0, 10.0
+        assert_eq!(m[2], (10.1f64 - 10.0).abs(), "max_abs_dev_steady");
+        let rms_steady = ((10.1f64 - 10.0).powi(2) / 3.0).sqrt();
+        assert!((m[3] - rms_steady).abs() <= 1e-15 * rms_steady, "rms_dev_steady");
+        assert_eq!((m[4], m[5]), (10.0, 2.0), "final_tension, max_abs_u");
+        // steps starting saturated: k = 2, 3, 4 (u_u = 2); k = 10 is the last point, no step after it
+        assert_eq!(m[6], 3.0 * 0.5, "saturation_time");
+        // after c1 = 1.0 over [1.0, 2.0]: |dev| = 1.0, 0.5, 0.2: last outside at 1.5, settles at 2.0
+        assert_eq!(m[7], 1.0, "settling_time_ramp_start");
+        // after c2 = 2.0 over [2.0, 5.0]: 0.2, 0.0, 0.5, 0.1, 0.1, 0, 0: last outside 3.0, settles 3.5
+        assert_eq!(m[8], 1.5, "settling_time_ramp_end");
+    }
+
+    #[test]
+    fn metrics_not_settled_and_after_the_stop_are_nan() {
+        let inside = [10.0, 10.0, 10.0, 10.1, 10.0]; // t = 0 ... 2 s
+        let (t, u_r) = synthetic(&inside, &[0.0; 5]);
+        let m = metrics(&t, &inside, &[0.0; 5], &u_r, &profile(1.0, 5.0));
+        assert_eq!(m[7], 0.0, "inside the band over [1.0, 2.0]");
+        assert!(m[8].is_nan(), "c2 = 6.0 s, after the stop");
+        assert!(m[2].is_nan(), "no steady part");
+        let late = [10.0, 10.0, 10.0, 10.0, 11.0];
+        let m = metrics(&t, &late, &[0.0; 5], &u_r, &profile(0.5, 0.5));
+        assert!(m[8].is_nan(), "still outside the band at the last point");
     }
 }

@@ -11,84 +11,6 @@ use std::path::{Path, PathBuf};
 
 /// The result-table format of docs/studies.md.
 pub const FORMAT: i64 = 1;
-/// The connections of the two FMUs (scenarios.PLANT_CONTROLLER): source, destination.
-pub const PLANT_CONTROLLER: [(&str, &str); 7] = [
-    ("plant.omega_u", "controller.omega_u"),
-    ("plant.omega_r", "controller.omega_r"),
-    ("plant.theta_u", "controller.theta_u"),
-    ("plant.theta_r", "controller.theta_r"),
-    ("plant.tension", "controller.tension_meas"),
-    ("controller.u_u", "plant.u_u"),
-    ("controller.u_r", "plant.u_r"),
-];
-
-/// A controller value of a case: a number, or the plant's declared start of a variable.
-#[derive(Clone, Copy, Debug)]
-pub enum CaseValue {
-    /// A fixed value (SI; booleans as 0/1 are given as `Bool`).
-    Num(f64),
-    /// An Integer.
-    Int(i64),
-    /// A Boolean.
-    Bool(bool),
-    /// "C_hat = C": the plant's declared start value of this variable.
-    Nominal(&'static str),
-}
-
-/// The controller values of the paper's cases (docs/studies.md, "What a run does"; CASES of
-/// scenarios.py), in their order.
-pub fn case(name: &str) -> Option<&'static [(&'static str, CaseValue)]> {
-    use CaseValue::*;
-    const CASES: &[(&str, &[(&str, CaseValue)])] = &[
-        (
-            "Case1",
-            &[("feedback", Int(1)), ("inertia_compensation", Bool(false)), ("b_hat", Num(0.0)), ("C_hat", Num(0.0))],
-        ),
-        (
-            "Case2",
-            &[
-                ("feedback", Int(1)),
-                ("inertia_compensation", Bool(false)),
-                ("b_hat", Num(0.0)),
-                ("C_hat", Nominal("C_u")),
-            ],
-        ),
-        (
-            "Case3",
-            &[
-                ("feedback", Int(1)),
-                ("inertia_compensation", Bool(false)),
-                ("b_hat", Nominal("b_u")),
-                ("C_hat", Nominal("C_u")),
-            ],
-        ),
-        (
-            "Case4",
-            &[
-                ("feedback", Int(1)),
-                ("inertia_compensation", Bool(true)),
-                ("b_hat", Nominal("b_u")),
-                ("C_hat", Nominal("C_u")),
-            ],
-        ),
-        ("LC", &[("feedback", Int(3)), ("C_hat", Nominal("C_u"))]),
-        (
-            "Case5",
-            &[
-                ("feedback", Int(1)),
-                ("inertia_compensation", Bool(true)),
-                ("b_hat", Num(0.0)),
-                ("C_hat", Num(0.0)),
-                ("friction_adaptation", Bool(true)),
-            ],
-        ),
-    ];
-    CASES.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
-}
-
-/// The names of the cases, in order.
-pub const CASE_NAMES: [&str; 6] = ["Case1", "Case2", "Case3", "Case4", "LC", "Case5"];
-
 /// A value as a person typed it (TOML or the command line).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Raw {
@@ -569,7 +491,7 @@ impl<'a> Resolver<'a> {
             ));
             return None;
         }
-        if let Some((src, _)) = PLANT_CONTROLLER.iter().find(|(_, d)| *d == name) {
+        if let Some((src, _)) = crate::system_data::data().connections.iter().find(|(_, d)| d == name) {
             self.problems.push(format!("{where_}: {name} is connected to {src}, which sets it"));
             return None;
         }
@@ -710,22 +632,35 @@ fn ssv_values(path: &Path, instance: &str) -> Result<Vec<(String, Raw)>, String>
         .collect())
 }
 
-/// Every run of `study`, in study order, with its id; every problem found, before any run.
-pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
-    let mut r = Resolver { infos, problems: Vec::new(), bad_names: BTreeSet::new(), case_si: BTreeMap::new() };
-    let Some(case_values) = case(&study.case) else {
-        return Err(StudyError(vec![format!("case '{}': unknown; known: {}", study.case, CASE_NAMES.join(", "))]));
-    };
-    for (name, value) in case_values {
+/// The controller values of `case` (SI), its "C_hat = C" references resolved from the plant's
+/// model description `plant` (a plant that does not declare the variable leaves the
+/// controller's own default in place: the value is left out).
+pub fn case_si(case: &crate::system_data::Case, plant: &ModelDescription) -> Values<Val> {
+    use crate::system_data::CaseValue;
+    let mut out = Vec::new();
+    for (name, value) in &case.controller {
         let v = match value {
             CaseValue::Num(x) => Val::Real(*x),
             CaseValue::Int(i) => Val::Int(*i),
             CaseValue::Bool(b) => Val::Bool(*b),
-            CaseValue::Nominal(var) => match infos.plant.variable(var).and_then(|v| start_si(infos.plant, v)) {
+            CaseValue::Nominal(var) => match plant.variable(var).and_then(|v| start_si(plant, v)) {
                 Some(v) => v,
                 None => continue,
             },
         };
+        out.push((name.clone(), v));
+    }
+    out
+}
+
+/// Every run of `study`, in study order, with its id; every problem found, before any run.
+pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
+    let mut r = Resolver { infos, problems: Vec::new(), bad_names: BTreeSet::new(), case_si: BTreeMap::new() };
+    let Some(case) = crate::system_data::case(&study.case) else {
+        let known = crate::system_data::case_names().join(", ");
+        return Err(StudyError(vec![format!("case '{}': unknown; known: {known}", study.case)]));
+    };
+    for (name, v) in case_si(case, infos.plant) {
         r.case_si.insert(format!("controller.{name}"), v);
     }
     if study.stop_time.is_nan() || study.stop_time <= 0.0 || !study.stop_time.is_finite() {

@@ -6,11 +6,12 @@
 //! `fmi2Reset` (a failed run drops them: the next run starts on fresh ones). Only the main
 //! thread writes results, as they arrive: a part file every `--flush-rows` rows or 2 s.
 
-use super::metrics::{self, Profile};
+use super::metrics;
+use super::pair::{as_f64, Pair};
 use super::output::{self, Column, Named};
 use super::setup;
 use super::study::{self, Infos, Run, Study, StudyError, Val};
-use super::system::{Component, Link, System, Value};
+use super::system::{Component, System};
 use clap::Args;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -163,31 +164,66 @@ fn fmu_paths(args: &SweepArgs, study: &Study) -> Result<(PathBuf, PathBuf), Stri
 // ------------------------------------------------------------------------------ a run
 
 /// What every worker needs to run a study's runs.
-#[derive(Clone)]
-struct Settings {
-    plant: PathBuf,
-    controller: PathBuf,
-    no_feedthrough: bool,
-    coupling: super::mapping::Coupling,
-    case: String,
-    stop_time: f64,
-    step_size: f64,
-    settle_band: f64,
-    record: Vec<String>,
+#[derive(Clone, Debug)]
+pub struct Settings {
+    /// The plant FMU.
+    pub plant: PathBuf,
+    /// The controller FMU.
+    pub controller: PathBuf,
+    /// Take the plant's outputs as free of its inputs.
+    pub no_feedthrough: bool,
+    /// The plant's mapping onto the contract.
+    pub coupling: super::mapping::Coupling,
+    /// The study's case.
+    pub case: String,
+    /// Stop time \[s\].
+    pub stop_time: f64,
+    /// Communication step \[s\].
+    pub step_size: f64,
+    /// Settling band \[N\].
+    pub settle_band: f64,
+    /// Trajectories to keep.
+    pub record: Vec<String>,
 }
 
-/// A result-table row.
+impl Settings {
+    /// The settings of `study` on the pair `pair`.
+    pub fn of(study: &Study, pair: &Pair) -> Settings {
+        Settings {
+            plant: pair.plant.clone(),
+            controller: pair.controller.clone(),
+            no_feedthrough: pair.no_feedthrough,
+            coupling: pair.coupling.clone(),
+            case: study.case.clone(),
+            stop_time: study.stop_time,
+            step_size: study.step_size,
+            settle_band: study.settle_band,
+            record: study.record.clone(),
+        }
+    }
+}
+
+/// A result-table row (docs/studies.md, "The result table").
 #[derive(Clone, Debug, Default)]
-struct Row {
-    run_id: String,
-    run_index: i64,
-    axes: Vec<(String, Val)>,
-    metrics: [Option<f64>; 9],
-    status: String,
-    error: Option<String>,
-    wall_s: Option<f64>,
-    setup_s: Option<f64>,
-    worker: Option<String>,
+pub struct Row {
+    /// The run's id.
+    pub run_id: String,
+    /// Its position in the study.
+    pub run_index: i64,
+    /// Its axis values.
+    pub axes: Vec<(String, Val)>,
+    /// The metrics, in the order of [`metrics::COLUMNS`].
+    pub metrics: [Option<f64>; 9],
+    /// "ok" or "failed".
+    pub status: String,
+    /// Why a failed run failed (the FMU's message).
+    pub error: Option<String>,
+    /// Wall time of the run \[s\].
+    pub wall_s: Option<f64>,
+    /// Of which the set-up (reset, start values, initialization) \[s\].
+    pub setup_s: Option<f64>,
+    /// host:pid:thread of the worker.
+    pub worker: Option<String>,
 }
 
 fn hostname() -> String {
@@ -198,224 +234,115 @@ fn hostname() -> String {
 }
 
 /// One worker's FMUs, reused from run to run.
-struct Runner {
+pub struct Runner {
     s: Settings,
     system: Option<System>,
-    plant_md: super::md::ModelDescription,
-    controller_md: super::md::ModelDescription,
+    pair: Pair,
     worker: String,
 }
 
-fn si_to_value(md: &super::md::ModelDescription, var: &str, v: Val) -> Value {
-    match v {
-        Val::Real(x) => {
-            Value::Real(md.variable(var).and_then(|v| md.declared_unit(v)).map(|u| u.from_si(x)).unwrap_or(x))
-        }
-        Val::Int(i) => Value::Integer(i as i32),
-        Val::Bool(b) => Value::Boolean(b),
-    }
-}
-
-fn as_f64(v: Option<Val>) -> Option<f64> {
-    match v? {
-        Val::Real(x) => Some(x),
-        Val::Int(i) => Some(i as f64),
-        Val::Bool(_) => None,
-    }
-}
-
 impl Runner {
-    fn new(s: Settings, worker: String) -> Result<Self, String> {
-        let plant_md = super::mapping::view(&Component::open("plant", &s.plant)?.md, &s.coupling);
-        let controller_md = Component::open("controller", &s.controller)?.md;
-        Ok(Runner { s, system: None, plant_md, controller_md, worker })
+    /// A runner of the study of `s`, named `worker` in the rows.
+    pub fn new(s: Settings, worker: String) -> Result<Self, String> {
+        let pair = Pair::open(&s.plant, &s.controller, s.coupling.clone(), s.no_feedthrough)?;
+        Ok(Runner { s, system: None, pair, worker })
     }
 
-    fn system(&self) -> Result<System, String> {
-        let mut plant = Component::open("plant", &self.s.plant)?;
-        plant.no_feedthrough = self.s.no_feedthrough;
-        plant.aliases = self.s.coupling.clone();
-        let controller = Component::open("controller", &self.s.controller)?;
-        let comps = vec![plant, controller];
-        let links = study::PLANT_CONTROLLER
-            .iter()
-            .map(|(a, b)| {
-                let (si, sv) = a.split_once('.').expect("instance.var");
-                let (di, dv) = b.split_once('.').expect("instance.var");
-                let idx = |n: &str| if n == "plant" { 0 } else { 1 };
-                // a mapped plant's end: the model's variable, its value to SI and back (master.py)
-                let end = |inst: &str, var: &str| match self.s.coupling.get(var).filter(|_| inst == "plant") {
-                    Some(a) => (a.name.clone(), a.converts().then_some((a.factor, a.offset))),
-                    None => (var.to_string(), None),
-                };
-                let ((sv, sc), (dv, dc)) = (end(si, sv), end(di, dv));
-                Link {
-                    src: (idx(si), sv),
-                    dst: (idx(di), dv),
-                    conversion: super::system::Conversion { to_base: sc, from_base: dc },
-                    label: format!("{a} -> {b}"),
-                }
-            })
-            .collect();
-        let mut sys = System::new(comps, links)?;
+    /// What a run records: what the metrics need, then the study's record.
+    fn record(&self) -> Vec<String> {
         let mut record: Vec<String> = metrics::NEEDS.iter().map(|s| s.to_string()).collect();
         for r in &self.s.record {
             if !record.contains(r) {
                 record.push(r.clone());
             }
         }
-        sys.prepare(&record)?;
-        Ok(sys)
+        record
     }
 
-    /// The start values of a run (docs/studies.md, "What a run does"; scenarios.start_values),
-    /// SI, per instance, in the order they are set.
-    fn start_values(&self, run: &Run) -> (study::Values<Val>, study::Values<Val>, f64) {
-        let (p, c) = (&self.plant_md, &self.controller_md);
-        let start = |md: &super::md::ModelDescription, n: &str| md.variable(n).and_then(|v| study::start_si(md, v));
-        let get = |list: &[(String, Val)], n: &str| list.iter().find(|(k, _)| k == n).map(|(_, v)| *v);
-        let put = |list: &mut Vec<(String, Val)>, n: &str, v: Val| match list.iter_mut().find(|(k, _)| k == n) {
-            Some(slot) => slot.1 = v,
-            None => list.push((n.to_string(), v)),
-        };
-        let run_value = |n: &str| run.values.iter().find(|(k, _)| k == n).map(|(_, v)| *v);
-        let t_ref =
-            as_f64(run_value("controller.tension_ref")).or_else(|| as_f64(start(c, "tension_ref"))).unwrap_or(0.0);
-        let mut controller: Vec<(String, Val)> = Vec::new();
-        for (name, value) in study::case(&self.s.case).unwrap_or(&[]) {
-            let v = match value {
-                study::CaseValue::Num(x) => Val::Real(*x),
-                study::CaseValue::Int(i) => Val::Int(*i),
-                study::CaseValue::Bool(b) => Val::Bool(*b),
-                study::CaseValue::Nominal(var) => match start(p, var) {
-                    Some(v) => v,
-                    None => continue,
-                },
-            };
-            controller.push((name.to_string(), v));
-        }
-        let mut plant: Vec<(String, Val)> = Vec::new();
-        for (k, v) in &run.values {
-            if let Some(n) = k.strip_prefix("controller.") {
-                if n != "tension_ref" {
-                    put(&mut controller, n, *v);
-                }
-            } else if let Some(n) = k.strip_prefix("plant.") {
-                put(&mut plant, n, *v);
-            }
-        }
-        controller.retain(|(k, _)| k != "tension_ref");
-        controller.push(("tension_ref".into(), Val::Real(t_ref)));
-        let c_hat = as_f64(get(&controller, "C_hat").or_else(|| start(c, "C_hat"))).unwrap_or(0.0);
-        let c_s = as_f64(get(&plant, "C_su").or_else(|| start(p, "C_su"))).unwrap_or(c_hat);
-        let r_u0 = as_f64(get(&plant, "R_u0").or_else(|| start(p, "R_u0")).or_else(|| start(c, "R_u0"))).unwrap_or(1.0);
-        let feedback = get(&controller, "feedback").or_else(|| start(c, "feedback"));
-        let mut t0 = if feedback == Some(Val::Int(3)) { t_ref } else { t_ref + (c_s - c_hat) / r_u0 };
-        if let Some(x) = as_f64(get(&plant, "tension_0")) {
-            t0 = x;
-        } else if p.variable("tension_0").is_some() {
-            plant.push(("tension_0".into(), Val::Real(t0)));
-        }
-        if get(&controller, "tension_meas").is_none() {
-            controller.push(("tension_meas".into(), Val::Real(t0)));
-        }
-        (plant, controller, t_ref)
-    }
-
-    fn effective(&self, controller: &[(String, Val)], name: &str) -> f64 {
-        let v = controller
-            .iter()
-            .find(|(k, _)| k == name)
-            .map(|(_, v)| *v)
-            .or_else(|| self.controller_md.variable(name).and_then(|v| study::start_si(&self.controller_md, v)));
-        as_f64(v).unwrap_or(f64::NAN)
-    }
-
-    fn simulate(&mut self, run: &Run) -> Result<(super::system::Trajectory, [f64; 9], f64), String> {
+    /// The run's trajectory (what the metrics need, then the study's record) and its set-up time.
+    fn simulate(&mut self, run: &Run) -> Result<(super::system::Trajectory, f64), String> {
         let t0 = Instant::now();
-        let (plant, controller, t_ref) = self.start_values(run);
-        let starts = vec![
-            plant
-                .iter()
-                .map(|(n, v)| match (self.s.coupling.get(n), v) {
-                    // a contract name of a mapped plant: the model's variable, (x - offset) / factor
-                    (Some(a), Val::Real(x)) => (a.name.clone(), Value::Real(a.as_unit().from_si(*x))),
-                    _ => (n.clone(), si_to_value(&self.plant_md, n, *v)),
-                })
-                .collect::<Vec<_>>(),
-            controller.iter().map(|(n, v)| (n.clone(), si_to_value(&self.controller_md, n, *v))).collect::<Vec<_>>(),
-        ];
+        let starts = self.pair.starts(&self.s.case, run);
         if self.system.is_none() {
-            self.system = Some(self.system()?);
+            self.system = Some(self.pair.system(&self.record())?);
         }
         let sys = self.system.as_mut().expect("made above");
-        sys.initialize(&starts, 0.0)?;
+        sys.initialize(&self.pair.fmu_starts(&starts), 0.0)?;
         let setup = t0.elapsed().as_secs_f64();
-        let tr = sys.run(self.s.stop_time, self.s.step_size, false)?;
-        let tension = tr.column(1);
-        if let Some(bad) = tension.iter().position(|x| !x.is_finite()) {
-            return Err(format!(
-                "FloatingPointError: the tension diverged (not finite at t = {} s)",
-                study::py_float(tr.data[bad * tr.names.len()])
-            ));
-        }
-        let profile = Profile {
-            t_ref,
-            u_max: self.effective(&controller, "u_max"),
-            t_hold: self.effective(&controller, "t_hold"),
-            v_final: self.effective(&controller, "v_final"),
-            accel: self.effective(&controller, "accel"),
-            band: self.s.settle_band,
-        };
-        let m = metrics::metrics(&tr.column(0), &tension, &tr.column(2), &tr.column(3), &profile);
-        Ok((tr, m, setup))
+        Ok((sys.run(self.s.stop_time, self.s.step_size, false)?, setup))
     }
 
-    fn run(&mut self, run: &Run) -> (Row, Option<super::system::Trajectory>) {
+    /// Runs `run` (a failure is a failed row with the FMU's message; the next run then starts
+    /// on fresh instances).
+    pub fn run(&mut self, run: &Run) -> (Row, Option<super::system::Trajectory>) {
         let t0 = Instant::now();
-        let mut row = Row {
-            run_id: run.run_id.clone(),
-            run_index: run.index as i64,
-            axes: run.axes.clone(),
-            ..Default::default()
-        };
-        let mut traj = None;
-        match self.simulate(run) {
-            Ok((tr, m, setup)) => {
-                row.metrics = m.map(Some);
-                row.status = "ok".into();
-                row.setup_s = Some(setup);
-                if !self.s.record.is_empty() {
-                    // time + the recorded names (columns after the three the metrics need)
-                    let mut names = vec!["time".to_string()];
-                    let mut cols = vec![0];
-                    for r in &self.s.record {
-                        names.push(r.clone());
-                        cols.push(1 + tr.names[1..].iter().position(|n| n == r).expect("recorded"));
-                    }
-                    let w = tr.names.len();
-                    let data = tr.data.chunks_exact(w).flat_map(|row| cols.iter().map(move |&j| row[j])).collect();
-                    traj = Some(super::system::Trajectory { names, data });
-                }
-            }
-            Err(e) => {
-                self.system = None; // the next run starts on fresh instances
-                row.metrics = [Some(f64::NAN); 9];
-                row.status = "failed".into();
-                row.error = Some(if e.starts_with("FloatingPointError") { e } else { format!("MasterError: {e}") });
-                row.setup_s = Some(f64::NAN);
-            }
+        let result = self.simulate(run).map_err(|e| format!("MasterError: {e}"));
+        if result.is_err() {
+            self.system = None; // the next run starts on fresh instances
         }
+        let profile = self.pair.profile(&self.pair.starts(&self.s.case, run), self.s.settle_band);
+        let (mut row, traj) = outcome(run, result, &profile, &self.s.record);
         row.wall_s = Some(t0.elapsed().as_secs_f64());
         row.worker = Some(self.worker.clone());
         (row, traj)
     }
 }
 
+/// The row of a run (docs/studies.md, "What a run does" and "Metrics") from what its engine
+/// gave: the trajectory of what the metrics need (tension, u_u, u_r) and then `record`, and
+/// the set-up time; or the engine's error ("<kind>: <message>"). A tension that is not finite
+/// fails the run. The trajectory returned is `time` and `record` (None without a record).
+/// `wall_s` and `worker` are the caller's to fill in.
+pub fn outcome(
+    run: &Run,
+    result: Result<(super::system::Trajectory, f64), String>,
+    profile: &metrics::Profile,
+    record: &[String],
+) -> (Row, Option<super::system::Trajectory>) {
+    let mut row = Row { run_id: run.run_id.clone(), run_index: run.index as i64, axes: run.axes.clone(), ..Default::default() };
+    let checked = result.and_then(|(tr, setup)| {
+        let tension = tr.column(1);
+        match tension.iter().position(|x| !x.is_finite()) {
+            Some(bad) => Err(format!(
+                "FloatingPointError: the tension diverged (not finite at t = {} s)",
+                study::py_float(tr.data[bad * tr.names.len()])
+            )),
+            None => Ok((tr, tension, setup)),
+        }
+    });
+    match checked {
+        Ok((tr, tension, setup)) => {
+            row.metrics = metrics::metrics(&tr.column(0), &tension, &tr.column(2), &tr.column(3), profile).map(Some);
+            row.status = "ok".into();
+            row.setup_s = Some(setup);
+            if record.is_empty() {
+                return (row, None);
+            }
+            // time + the recorded names (columns after the three the metrics need)
+            let mut names = vec!["time".to_string()];
+            let mut cols = vec![0];
+            for r in record {
+                names.push(r.clone());
+                cols.push(1 + tr.names[1..].iter().position(|n| n == r).unwrap_or(0));
+            }
+            let w = tr.names.len();
+            let data = tr.data.chunks_exact(w).flat_map(|row| cols.iter().map(move |&j| row[j])).collect();
+            (row, Some(super::system::Trajectory { names, data }))
+        }
+        Err(e) => {
+            row.metrics = [Some(f64::NAN); 9];
+            row.status = "failed".into();
+            row.error = Some(e);
+            row.setup_s = Some(f64::NAN);
+            (row, None)
+        }
+    }
+}
+
 // ------------------------------------------------------------------------------ the table
 
 /// The result table of a study: its parts folder, what it is for, its schema.
-struct Store {
+pub struct Store {
     out: PathBuf,
     parts: PathBuf,
     trajectories: PathBuf,
@@ -423,7 +350,8 @@ struct Store {
     description: serde_json::Value,
     metadata: Vec<(String, String)>,
     pending: Vec<Row>,
-    rows_written: usize,
+    /// Rows written to parts by this store.
+    pub rows_written: usize,
     last_flush: Instant,
 }
 
@@ -445,6 +373,65 @@ fn same_number(a: &serde_json::Value, b: &serde_json::Value) -> bool {
 }
 
 impl Store {
+    /// The table `out` (.parquet) of `study` planned as `runs` on `pair`: its schema (axis
+    /// columns typed as their variables) and what identifies it (kept as metadata, checked on
+    /// resume). Nothing is read or written yet ([`Store::open`]).
+    pub fn new(out: &Path, study: &Study, pair: &Pair, runs: &[Run]) -> Store {
+        let names = study::axis_names(study);
+        let md_of = |n: &str| if n.starts_with("plant.") { &pair.plant_md } else { &pair.controller_md };
+        let var_of = |n: &str| md_of(n).variable(n.split_once('.').map(|x| x.1).unwrap_or(n));
+        let axis_types: Vec<(String, super::md::VarType)> =
+            names.iter().filter_map(|n| Some((n.clone(), var_of(n)?.ty))).collect();
+        let mut units: BTreeMap<String, String> =
+            metrics::COLUMNS.iter().map(|(n, u)| (n.to_string(), u.to_string())).collect();
+        units.insert("wall_s".into(), "s".into());
+        units.insert("setup_s".into(), "s".into());
+        for n in &names {
+            units.insert(n.clone(), var_of(n).and_then(|v| v.unit.clone()).unwrap_or_default());
+        }
+        let fixed: BTreeMap<String, serde_json::Value> = runs
+            .first()
+            .map(|r| {
+                r.values
+                    .iter()
+                    .filter(|(k, _)| !r.axes.iter().any(|(a, _)| a == k))
+                    .map(|(k, v)| (k.clone(), val_json(v)))
+                    .collect()
+            })
+            .unwrap_or_default();
+        let description = study::describe(study);
+        let metadata = vec![
+            ("webtension.study".to_string(), json_sorted(&description)),
+            ("webtension.units".to_string(), serde_json::to_string(&units).expect("json")),
+            ("webtension.fixed".to_string(), serde_json::to_string(&fixed).expect("json")),
+        ];
+        Store {
+            out: out.to_path_buf(),
+            parts: with_suffix(out, ".parts"),
+            trajectories: with_suffix(out, ".trajectories"),
+            axis_types,
+            description,
+            metadata,
+            pending: Vec::new(),
+            rows_written: 0,
+            last_flush: Instant::now(),
+        }
+    }
+
+    /// The folder of the parts (rows written as they arrive).
+    pub fn parts(&self) -> &Path {
+        &self.parts
+    }
+
+    /// Keeps `row` (and the trajectory of its run, written now) until the next flush.
+    pub fn add(&mut self, row: Row, trajectory: Option<&super::system::Trajectory>) -> Result<(), String> {
+        if let Some(tr) = trajectory {
+            self.write_trajectory(&row.run_id, tr)?;
+        }
+        self.pending.push(row);
+        Ok(())
+    }
+
     fn columns(&self, rows: &[Row]) -> Vec<Named> {
         let mut cols = vec![
             Named {
@@ -505,8 +492,9 @@ impl Store {
         cols
     }
 
-    /// Creates or checks the parts folder; the rows already there.
-    fn open(&self) -> Result<Vec<Row>, String> {
+    /// Creates or checks the parts folder (a folder of another study is refused, naming what
+    /// differs); the rows already there.
+    pub fn open(&self) -> Result<Vec<Row>, String> {
         std::fs::create_dir_all(&self.parts).map_err(|e| format!("{}: {e}", self.parts.display()))?;
         for e in std::fs::read_dir(&self.parts).map_err(|e| e.to_string())?.flatten() {
             let n = e.file_name().to_string_lossy().to_string();
@@ -626,12 +614,14 @@ impl Store {
         Ok(rows)
     }
 
-    fn due(&self, every_rows: usize) -> bool {
+    /// Whether the rows kept should be written: `every_rows` of them, or some for `every_s`.
+    pub fn due(&self, every_rows: usize, every_s: f64) -> bool {
         self.pending.len() >= every_rows
-            || (!self.pending.is_empty() && self.last_flush.elapsed() >= Duration::from_secs(2))
+            || (!self.pending.is_empty() && self.last_flush.elapsed() >= Duration::from_secs_f64(every_s))
     }
 
-    fn flush(&mut self) -> Result<(), String> {
+    /// Writes the rows kept as a new part (atomically).
+    pub fn flush(&mut self) -> Result<(), String> {
         if self.pending.is_empty() {
             return Ok(());
         }
@@ -650,7 +640,7 @@ impl Store {
     }
 
     /// One row per run of `run_ids` (in that order), the last written of each; written to `out`.
-    fn consolidate(&self, run_ids: &[String]) -> Result<Vec<Row>, String> {
+    pub fn consolidate(&self, run_ids: &[String]) -> Result<Vec<Row>, String> {
         let rows = self.read_parts()?;
         let mut last: BTreeMap<&str, usize> = BTreeMap::new();
         for (i, r) in rows.iter().enumerate() {
@@ -716,40 +706,8 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
         eprintln!("{} runs", runs.len());
         return Ok(Summary { rows: 0, ran: 0, failed: 0, seconds: 0.0, threads: 0 });
     }
-    let names = study::axis_names(&study);
-    let md_of = |n: &str| if n.starts_with("plant.") { &pmd } else { &cmd };
-    let var_of = |n: &str| md_of(n).variable(n.split_once('.').map(|x| x.1).unwrap_or(n)).expect("planned");
-    let axis_types: Vec<(String, super::md::VarType)> = names.iter().map(|n| (n.clone(), var_of(n).ty)).collect();
-    let mut units: BTreeMap<String, String> =
-        metrics::COLUMNS.iter().map(|(n, u)| (n.to_string(), u.to_string())).collect();
-    units.insert("wall_s".into(), "s".into());
-    units.insert("setup_s".into(), "s".into());
-    for n in &names {
-        units.insert(n.clone(), var_of(n).unit.clone().unwrap_or_default());
-    }
-    let fixed: BTreeMap<String, serde_json::Value> = runs[0]
-        .values
-        .iter()
-        .filter(|(k, _)| !runs[0].axes.iter().any(|(a, _)| a == k))
-        .map(|(k, v)| (k.clone(), val_json(v)))
-        .collect();
-    let description = study::describe(&study);
-    let metadata = vec![
-        ("webtension.study".to_string(), json_sorted(&description)),
-        ("webtension.units".to_string(), serde_json::to_string(&units).expect("json")),
-        ("webtension.fixed".to_string(), serde_json::to_string(&fixed).expect("json")),
-    ];
-    let mut store = Store {
-        out: args.out.clone(),
-        parts: with_suffix(&args.out, ".parts"),
-        trajectories: with_suffix(&args.out, ".trajectories"),
-        axis_types,
-        description,
-        metadata,
-        pending: Vec::new(),
-        rows_written: 0,
-        last_flush: Instant::now(),
-    };
+    let pair = Pair { plant: plant.clone(), controller: controller.clone(), no_feedthrough: study.assume_no_feedthrough, coupling: coupling.clone(), plant_md: pmd.clone(), controller_md: cmd.clone() };
+    let mut store = Store::new(&args.out, &study, &pair, &runs);
     let have = store.open()?;
     let done: BTreeSet<String> =
         have.iter().filter(|r| !args.retry_failed || r.status == "ok").map(|r| r.run_id.clone()).collect();
@@ -765,17 +723,7 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
     }
     let threads =
         args.threads.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
-    let settings = Settings {
-        plant,
-        controller,
-        no_feedthrough: study.assume_no_feedthrough,
-        coupling: coupling.clone(),
-        case: study.case.clone(),
-        stop_time: study.stop_time,
-        step_size: study.step_size,
-        settle_band: study.settle_band,
-        record: study.record.clone(),
-    };
+    let settings = Settings::of(&study, &pair);
     let t0 = Instant::now();
     let mut failed = 0;
     if !todo.is_empty() {
@@ -828,15 +776,12 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
                 let step = (|| -> Result<(), String> {
                     let (row, traj) = msg?;
                     failed += (row.status != "ok") as usize;
-                    if let Some(tr) = &traj {
-                        store.write_trajectory(&row.run_id, tr)?;
-                    }
-                    store.pending.push(row);
+                    store.add(row, traj.as_ref())?;
                     bar.inc(1);
                     if failed > 0 {
                         bar.set_message(format!("failed={failed}"));
                     }
-                    if store.due(args.flush_rows.max(1)) {
+                    if store.due(args.flush_rows.max(1), 2.0) {
                         store.flush()?;
                     }
                     Ok(())

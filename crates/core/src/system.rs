@@ -84,17 +84,7 @@ impl Component {
     /// and the alias, if it is one; a model's name that an alias renames is refused (the
     /// contract name is the variable's name, as the Python side sees it).
     pub fn resolve(&self, name: &str) -> Result<(&Variable, Option<&Alias>), Error> {
-        match self.aliases.get(name) {
-            Some(a) => Ok((self.variable(&a.name)?, Some(a))),
-            None => match self.aliases.iter().find(|(c, a)| a.name == name && *c != name) {
-                // hidden, as contract.py's view hides it: the mapping gives it a contract name
-                Some((c, _)) => Err(format!(
-                    "{} ({}): '{name}' is the contract's '{c}' through the mapping file: name it {}.{c}",
-                    self.name, self.md.model_name, self.name
-                )),
-                None => Ok((self.variable(name)?, None)),
-            },
-        }
+        resolve_in(&self.name, &self.md, &self.aliases, name)
     }
 
     /// The unit of the values of `v` as seen through `alias` (the alias's conversion), else
@@ -137,6 +127,29 @@ impl Component {
 
     fn inst(&mut self) -> &mut InstanceCS {
         self.instance.as_mut().expect("instantiated")
+    }
+}
+
+/// [`Component::resolve`] for a component `instance` of model description `md` with `aliases`.
+pub fn resolve_in<'a>(
+    instance: &str,
+    md: &'a ModelDescription,
+    aliases: &'a Coupling,
+    name: &str,
+) -> Result<(&'a Variable, Option<&'a Alias>), Error> {
+    let variable = |var: &str| {
+        md.variable(var).ok_or_else(|| format!("{instance} ({}) has no variable '{var}'", md.model_name))
+    };
+    match aliases.get(name) {
+        Some(a) => Ok((variable(&a.name)?, Some(a))),
+        None => match aliases.iter().find(|(c, a)| a.name == name && *c != name) {
+            // hidden, as contract.py's view hides it: the mapping gives it a contract name
+            Some((c, _)) => Err(format!(
+                "{instance} ({}): '{name}' is the contract's '{c}' through the mapping file: name it {instance}.{c}",
+                md.model_name
+            )),
+            None => Ok((variable(name)?, None)),
+        },
     }
 }
 

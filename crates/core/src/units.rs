@@ -251,4 +251,19 @@ mod tests {
         assert!(parse("abc").is_err() && parse("1.2.3").is_err() && parse(".").is_err());
         assert_eq!(parse("-.5e-3 s").unwrap().number, -0.5e-3);
     }
+
+    #[test]
+    fn gram_force_factor_without_base_and_angular_units() {
+        let n = unit("N").unwrap();
+        assert_eq!(si_value(&parse("250 gf").unwrap(), Some(n), None).unwrap(), 250.0 * 0.00980665);
+        let e = si_value(&parse("1.2x").unwrap(), Some(n), None).unwrap_err();
+        assert!(e.contains("needs a base"), "{e}");
+        let rad_s = unit("rad/s").unwrap();
+        let w = si_value(&parse("60 rpm").unwrap(), Some(rad_s), None).unwrap();
+        assert!((w - 2.0 * std::f64::consts::PI).abs() <= 1e-15 * w, "{w}");
+        let a = si_value(&parse("180 deg").unwrap(), Some(unit("rad").unwrap()), None).unwrap();
+        assert!((a - std::f64::consts::PI).abs() <= 1e-15 * a, "{a}");
+        // rad/s is not 1/s: FMI counts rad as a base unit
+        assert!(si_value(&parse("1 rad/s").unwrap(), Some(unit("m/s").unwrap()), None).is_err());
+    }
 }

@@ -1,0 +1,166 @@
+//! A coupled run as data ([`SystemSpec`]): what a master needs, nothing it has to work out
+//! itself. The core derives it (from the plant–controller pair and a run of a study,
+//! [`crate::pair::Pair::spec`], or from any FMUs and connections, [`SystemSpec::generic`]); a
+//! master executes it: the Rust master through [`System`], the Python package's FMPy engine
+//! directly. Both then make the same FMI calls with the same values.
+
+use crate::mapping::{Alias, Coupling};
+use crate::md::ModelDescription;
+use crate::system::{resolve_in, Component, Conversion, Link, System, Value};
+use std::path::PathBuf;
+
+/// One coupled run.
+#[derive(Clone, Debug)]
+pub struct SystemSpec {
+    /// (instance name, FMU path, outputs taken as free of inputs), in the system's order.
+    pub components: Vec<(String, PathBuf, bool)>,
+    /// Each component's model description and aliases (contract names of a mapped plant), to
+    /// resolve names ([`SystemSpec::resolve`]).
+    pub views: Vec<(ModelDescription, Coupling)>,
+    /// The connections: (source component, its variable, destination component, its
+    /// variable, conversion), the variables the models' own.
+    pub links: Vec<(usize, String, usize, String, Conversion)>,
+    /// Component indices in the order of the step loop (Gauss-Seidel, docs/interface.md §4).
+    pub order: Vec<usize>,
+    /// Start values per component (index as `components`): the models' names and units.
+    pub starts: Vec<Vec<(String, Value)>>,
+    /// What to record: (name as asked, component, the model's variable, conversion to the
+    /// name's unit `factor * x + offset`, if any).
+    pub record: Vec<(String, usize, String, Option<(f64, f64)>)>,
+    /// Communication points `start + k step` up to `stop` \[s\].
+    pub start_time: f64,
+    /// See `start_time`.
+    pub stop_time: f64,
+    /// See `start_time`.
+    pub step_size: f64,
+}
+
+fn split_name(n: &str) -> Result<(&str, &str), String> {
+    n.split_once('.')
+        .filter(|(a, b)| !a.is_empty() && !b.is_empty())
+        .ok_or_else(|| format!("{n:?} is not of the form '<instance>.<variable>'"))
+}
+
+fn alias_conversion(alias: Option<&Alias>) -> Option<(f64, f64)> {
+    alias.filter(|a| a.converts()).map(|a| (a.factor, a.offset))
+}
+
+impl SystemSpec {
+    /// The spec of a checked system `sys`, with start values `starts` (per component, the
+    /// models' names and units), recording `record`, on the grid `times` = (start, stop, step).
+    pub fn of_system(
+        sys: &System,
+        starts: Vec<Vec<(String, Value)>>,
+        record: &[String],
+        (start_time, stop_time, step_size): (f64, f64, f64),
+    ) -> Result<SystemSpec, String> {
+        let recorded = sys.check_record(record)?;
+        Ok(SystemSpec {
+            components: sys.components.iter().map(|c| (c.name.clone(), c.path.clone(), c.no_feedthrough)).collect(),
+            views: sys.components.iter().map(|c| (c.md.clone(), c.aliases.clone())).collect(),
+            links: sys.links.iter().map(|l| (l.src.0, l.src.1.clone(), l.dst.0, l.dst.1.clone(), l.conversion)).collect(),
+            order: sys.order.clone(),
+            starts,
+            record: record.iter().cloned().zip(recorded).map(|(name, (c, var, conv))| (name, c, var, conv)).collect(),
+            start_time,
+            stop_time,
+            step_size,
+        })
+    }
+
+    /// Any FMUs `fmus` (instance, path) connected by name, `src` output to `dst` input
+    /// (`<instance>.<variable>`; an alias of `aliases` for an instance names the model's
+    /// variable with a conversion, as a mapping file does); `no_feedthrough` instances' outputs
+    /// taken as free of their inputs. Checked as [`System::new`] checks: variables exist,
+    /// outputs feed inputs, each input once, Real only, no algebraic loop.
+    pub fn generic(
+        fmus: &[(String, PathBuf)],
+        connections: &[(String, String)],
+        aliases: &[(String, Coupling)],
+        no_feedthrough: &[String],
+    ) -> Result<SystemSpec, String> {
+        for name in aliases.iter().map(|(n, _)| n).chain(no_feedthrough) {
+            if !fmus.iter().any(|(n, _)| n == name) {
+                return Err(format!("aliases or no_feedthrough for unknown FMU instance '{name}'"));
+            }
+        }
+        let mut components = Vec::new();
+        for (name, path) in fmus {
+            let mut c = Component::open(name, path)?;
+            c.no_feedthrough = no_feedthrough.contains(name);
+            if let Some((_, a)) = aliases.iter().find(|(n, _)| n == name) {
+                for (alias, target) in a {
+                    c.variable(&target.name).map_err(|e| format!("alias {name}.{alias}: {e}"))?;
+                    if target.factor == 0.0 {
+                        return Err(format!("{name}.{alias}: a conversion factor of 0"));
+                    }
+                }
+                c.aliases = a.clone();
+            }
+            components.push(c);
+        }
+        let index = |inst: &str, label: &str| {
+            components
+                .iter()
+                .position(|c| c.name == inst)
+                .ok_or_else(|| format!("connection {label}: no FMU instance '{inst}'"))
+        };
+        let mut links = Vec::new();
+        for (src, dst) in connections {
+            let label = format!("{src} -> {dst}");
+            let ((si, sv), (di, dv)) = (split_name(src)?, split_name(dst)?);
+            let (s, d) = (index(si, &label)?, index(di, &label)?);
+            let (svar, salias) = components[s].resolve(sv).map_err(|e| format!("connection {label}: {e}"))?;
+            let (dvar, dalias) = components[d].resolve(dv).map_err(|e| format!("connection {label}: {e}"))?;
+            let conversion = Conversion { to_base: alias_conversion(salias), from_base: alias_conversion(dalias) };
+            links.push(Link { src: (s, svar.name.clone()), dst: (d, dvar.name.clone()), conversion, label });
+        }
+        let sys = System::new(components, links)?;
+        SystemSpec::of_system(&sys, vec![Vec::new(); fmus.len()], &[], (0.0, 0.0, 0.0))
+    }
+
+    /// The system that runs this spec in the Rust master (prepared to record its names).
+    pub fn system(&self) -> Result<System, String> {
+        let mut components = Vec::new();
+        for ((name, path, no_feedthrough), (_, aliases)) in self.components.iter().zip(&self.views) {
+            let mut c = Component::open(name, path)?;
+            c.no_feedthrough = *no_feedthrough;
+            c.aliases = aliases.clone();
+            components.push(c);
+        }
+        let links = self
+            .links
+            .iter()
+            .map(|(s, sv, d, dv, conversion)| Link {
+                label: format!("{}.{sv} -> {}.{dv}", self.components[*s].0, self.components[*d].0),
+                src: (*s, sv.clone()),
+                dst: (*d, dv.clone()),
+                conversion: *conversion,
+            })
+            .collect();
+        let mut sys = System::new(components, links)?;
+        let record: Vec<String> = self.record.iter().map(|r| r.0.clone()).collect();
+        sys.prepare(&record)?;
+        Ok(sys)
+    }
+
+    /// Runs the spec in the Rust master from its start values over its time grid.
+    pub fn run(&self) -> Result<crate::system::Trajectory, String> {
+        let mut sys = self.system()?;
+        sys.initialize(&self.starts, self.start_time)?;
+        sys.run(self.stop_time, self.step_size, false)
+    }
+
+    /// The component, the model's variable and the conversion to the name's unit behind
+    /// `<instance>.<name>` (an alias, or the model's own name).
+    pub fn resolve(&self, qualified: &str) -> Result<(usize, String, Option<(f64, f64)>), String> {
+        let (inst, name) = split_name(qualified)?;
+        let c = self.components.iter().position(|(n, _, _)| n == inst).ok_or_else(|| {
+            let names: Vec<&str> = self.components.iter().map(|(n, _, _)| n.as_str()).collect();
+            format!("{qualified}: no FMU instance '{inst}' (instances: {})", names.join(", "))
+        })?;
+        let (md, aliases) = &self.views[c];
+        let (v, alias) = resolve_in(inst, md, aliases, name)?;
+        Ok((c, v.name.clone(), alias_conversion(alias)))
+    }
+}
