@@ -28,6 +28,7 @@ pub mod mapping;
 pub mod md;
 pub mod metrics;
 pub mod output;
+pub mod pytext;
 pub mod run;
 pub mod setup;
 pub mod ssp;
