@@ -7,6 +7,10 @@
 //!   zip's entry times come from `--date` or `SOURCE_DATE_EPOCH` (reproducible builds).
 //! * `webtension xml WebPlant` prints the model description generated from the variable table.
 //! * `webtension design ...` runs the frequency-domain design tool (Section IV of the paper).
+//! * `webtension check-plant MODEL.fmu [--map MAP.toml] [--assume-no-feedthrough] [--no-trial]`
+//!   checks a roll model against the plant contract (docs/plant-contract.md) and prints the
+//!   report of `webtension-cosim check-plant`: exit 0 when it meets the contract, 1 when it
+//!   does not, 2 for a file that does not exist or cannot be read.
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -47,6 +51,76 @@ enum Cmd {
     Run(webtension_core::run::RunArgs),
     /// A batch study (docs/studies.md) in parallel, resumable: the result table of webtension-cosim sweep.
     Sweep(webtension_core::sweep::SweepArgs),
+    /// Check a roll model (an FMU) against the plant contract: names, units, causality, timing, signs.
+    ///
+    /// Per contract variable found / mapped / missing, causality, variability, unit and its
+    /// conversion to ours, the declared output dependencies; then a short trial of the model
+    /// alone (initial state, sign conventions). Exits with 1 and every problem listed when the
+    /// model does not meet the contract (docs/plant-contract.md), 2 when a file does not exist.
+    CheckPlant(CheckPlantArgs),
+}
+
+/// The options of `webtension check-plant` (those of `webtension-cosim check-plant`, and
+/// `--preload`).
+#[derive(clap::Args)]
+struct CheckPlantArgs {
+    /// The plant FMU.
+    fmu: PathBuf,
+    /// The plant's mapping file: its names and units as the contract's.
+    #[arg(long = "map", value_name = "MAP.toml")]
+    map: Option<PathBuf>,
+    /// Take the plant's outputs as depending on none of its inputs, whatever its ModelStructure says.
+    #[arg(long)]
+    assume_no_feedthrough: bool,
+    /// Read the model description only; do not run the model.
+    #[arg(long)]
+    no_trial: bool,
+    /// The controller FMU for the trial's start values [default: <dist>/TensionController.fmu].
+    #[arg(long)]
+    controller: Option<PathBuf>,
+    /// Folder with TensionController.fmu [default: $WEBTENSION_DIST or dist/].
+    #[arg(long)]
+    dist: Option<PathBuf>,
+    /// A shared library to load into the process before the trial, its symbols global: the
+    /// libpython that a pythonfmu FMU's binary expects its host to have loaded.
+    #[arg(long, value_name = "LIBRARY")]
+    preload: Vec<PathBuf>,
+}
+
+/// `webtension check-plant`: the report on stdout; exit 0 (meets the contract), 1 (does not),
+/// 2 (a file that does not exist or cannot be read, a library that cannot be loaded).
+fn check_plant(args: &CheckPlantArgs) -> ExitCode {
+    use webtension_core::{contract, trial};
+    let fail = |e: &dyn std::fmt::Display| {
+        eprintln!("webtension check-plant: {e}");
+        ExitCode::from(2)
+    };
+    let mut report = match contract::check_plant(&args.fmu, args.map.as_deref(), args.assume_no_feedthrough) {
+        Ok(r) => r,
+        Err(e) => return fail(&e),
+    };
+    if report.ok() && !args.no_trial {
+        for lib in &args.preload {
+            if let Err(e) = webtension_core::load::preload(lib) {
+                return fail(&e);
+            }
+        }
+        let controller = args.controller.clone().or_else(|| {
+            let dist = args
+                .dist
+                .clone()
+                .or_else(|| std::env::var_os("WEBTENSION_DIST").map(PathBuf::from))
+                .unwrap_or_else(|| PathBuf::from("dist"));
+            Some(dist.join("TensionController.fmu")).filter(|p| p.is_file())
+        });
+        trial::run_trial(&mut report, &args.fmu, controller.as_deref());
+    }
+    println!("{}", report.text());
+    if report.ok() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
 }
 
 /// The build date: `--date`, else `SOURCE_DATE_EPOCH` (reproducible-builds.org), else now.
@@ -65,6 +139,9 @@ fn source_date(date: Option<i64>) -> Result<i64, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Cmd::CheckPlant(args) = &cli.cmd {
+        return check_plant(args);
+    }
     // the master's commands: a refused input or a failed run is exit code 2, its message on stderr
     let master = match &cli.cmd {
         Cmd::Run(args) => Some(("run", webtension_core::run::run(args))),
@@ -93,7 +170,7 @@ fn main() -> ExitCode {
         }),
         Cmd::Xml { model } => webtension_cli::package::model_description_of(&model).map(|x| print!("{x}")),
         Cmd::Design(args) => webtension_design::cli::run(&args),
-        Cmd::Run(_) | Cmd::Sweep(_) => unreachable!("handled above"),
+        Cmd::Run(_) | Cmd::Sweep(_) | Cmd::CheckPlant(_) => unreachable!("handled above"),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

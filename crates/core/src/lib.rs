@@ -10,7 +10,9 @@
 //! * [`units`]: unit strings ("0.5 kgf") from the units.toml the Python package reads.
 //! * [`system`]: the coupled system and its step loop (the Gauss-Seidel order of the FMPy
 //!   harness, `python/webtension_cosim/master.py`, call for call).
-//! * [`mapping`]: plant mapping files (docs/plant-contract.md) and the coupling of a mapped plant.
+//! * [`contract`]: the plant contract and its checker (docs/plant-contract.md), the coupling of a
+//!   third-party plant; [`trial`]: the checker's short run of the plant; [`mapping`]: mapping files.
+//! * [`pytext`]: Python's text conventions, so that the core's messages are the Python package's.
 //! * [`setup`]: an SSP (or `--fmu` FMUs) with overrides turned into a [`system::System`] and
 //!   its start values, unit conversions on connections checked before any run.
 //! * [`output`]: trajectories as CSV or Parquet.
@@ -22,6 +24,7 @@
 #![warn(missing_docs)]
 
 pub mod cache;
+pub mod contract;
 pub mod load;
 pub mod log;
 pub mod mapping;
@@ -35,4 +38,5 @@ pub mod ssp;
 pub mod study;
 pub mod sweep;
 pub mod system;
+pub mod trial;
 pub mod units;

@@ -73,6 +73,14 @@ pub struct ModelDescription {
     pub can_get_and_set_state: bool,
     /// `canBeInstantiatedOnlyOncePerProcess` of `<CoSimulation>`.
     pub once_per_process: bool,
+    /// `modelIdentifier` of `<CoSimulation>` (the binary's name).
+    pub model_identifier: String,
+    /// `generationTool`, if given.
+    pub generation_tool: Option<String>,
+    /// `needsExecutionTool` of `<CoSimulation>`.
+    pub needs_execution_tool: bool,
+    /// `canHandleVariableCommunicationStepSize` of `<CoSimulation>` (absent: false).
+    pub can_vary_step: bool,
     /// Every variable, in the order of `<ModelVariables>`.
     pub variables: Vec<Variable>,
     /// `<UnitDefinitions>` by name.
@@ -80,6 +88,9 @@ pub struct ModelDescription {
     /// For each output (by name): the inputs it depends on directly (ModelStructure/Outputs;
     /// no `dependencies` attribute: every input).
     pub feedthrough: Vec<(String, Vec<String>)>,
+    /// The same `<Unknown>`s as declared: the inputs an output lists in its `dependencies`,
+    /// None where it has no such attribute (FMI 2.0's default: every input).
+    pub declared_dependencies: Vec<(String, Option<Vec<String>>)>,
 }
 
 fn attr_f64(n: roxmltree::Node, name: &str) -> Result<Option<f64>, String> {
@@ -102,6 +113,16 @@ impl ModelDescription {
             return Err("modelDescription.xml: the root is not fmiModelDescription".into());
         }
         let cs = child(root, "CoSimulation");
+        let flag = |name: &str| cs.and_then(|c| c.attribute(name)).is_some_and(|v| v == "true" || v == "1");
+        // <TypeDefinitions>: a variable's declaredType gives what its own element does not
+        let mut types = BTreeMap::new();
+        if let Some(td) = child(root, "TypeDefinitions") {
+            for st in td.children().filter(|c| c.has_tag_name("SimpleType")) {
+                if let (Some(name), Some(el)) = (st.attribute("name"), st.children().find(|c| c.is_element())) {
+                    types.insert(name.to_string(), el);
+                }
+            }
+        }
         let mut units = BTreeMap::new();
         if let Some(ud) = child(root, "UnitDefinitions") {
             for u in ud.children().filter(|c| c.has_tag_name("Unit")) {
@@ -128,13 +149,22 @@ impl ModelDescription {
                 "Enumeration" => VarType::Enumeration,
                 t => return Err(format!("variable {name}: unknown type {t}")),
             };
+            let declared = el.attribute("declaredType").and_then(|t| types.get(t));
+            let attr = |a: &str| el.attribute(a).or_else(|| declared.and_then(|d| d.attribute(a)));
+            let bound = |a: &str| -> Result<Option<f64>, String> {
+                match el.attribute(a) {
+                    Some(_) => attr_f64(el, a),
+                    None => declared.map_or(Ok(None), |d| attr_f64(*d, a)),
+                }
+                .map_err(|e| format!("variable {name}: {e}"))
+            };
             variables.push(Variable {
                 causality: sv.attribute("causality").unwrap_or("local").to_string(),
                 variability: sv.attribute("variability").unwrap_or("continuous").to_string(),
-                unit: el.attribute("unit").map(str::to_string),
-                start: el.attribute("start").map(str::to_string),
-                min: attr_f64(el, "min").map_err(|e| format!("variable {name}: {e}"))?,
-                max: attr_f64(el, "max").map_err(|e| format!("variable {name}: {e}"))?,
+                unit: attr("unit").map(str::to_string),
+                start: attr("start").map(str::to_string),
+                min: bound("min")?,
+                max: bound("max")?,
                 name,
                 vr,
                 ty,
@@ -142,6 +172,7 @@ impl ModelDescription {
         }
         let inputs: Vec<&Variable> = variables.iter().filter(|v| v.causality == "input").collect();
         let mut feedthrough = Vec::new();
+        let mut declared_dependencies = Vec::new();
         if let Some(outs) = child(root, "ModelStructure").and_then(|ms| child(ms, "Outputs")) {
             for u in outs.children().filter(|c| c.has_tag_name("Unknown")) {
                 let index: usize = u
@@ -151,7 +182,10 @@ impl ModelDescription {
                     .ok_or("ModelStructure/Outputs: an Unknown with an invalid index")?;
                 let out = variables[index - 1].name.clone();
                 let deps = match u.attribute("dependencies") {
-                    None => inputs.iter().map(|v| v.name.clone()).collect(),
+                    None => {
+                        declared_dependencies.push((out.clone(), None));
+                        inputs.iter().map(|v| v.name.clone()).collect()
+                    }
                     Some(list) => {
                         let mut d = Vec::new();
                         for tok in list.split_whitespace() {
@@ -163,6 +197,7 @@ impl ModelDescription {
                                 d.push(v.name.clone());
                             }
                         }
+                        declared_dependencies.push((out.clone(), Some(d.clone())));
                         d
                     }
                 };
@@ -176,9 +211,14 @@ impl ModelDescription {
             co_simulation: cs.is_some(),
             can_get_and_set_state: cs.and_then(|c| c.attribute("canGetAndSetFMUstate")) == Some("true"),
             once_per_process: cs.and_then(|c| c.attribute("canBeInstantiatedOnlyOncePerProcess")) == Some("true"),
+            model_identifier: cs.and_then(|c| c.attribute("modelIdentifier")).unwrap_or_default().to_string(),
+            generation_tool: root.attribute("generationTool").map(str::to_string),
+            needs_execution_tool: flag("needsExecutionTool"),
+            can_vary_step: flag("canHandleVariableCommunicationStepSize"),
             variables,
             units,
             feedthrough,
+            declared_dependencies,
         })
     }
 

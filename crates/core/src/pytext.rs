@@ -162,8 +162,7 @@ fn expand_tabs(text: &str) -> String {
 }
 
 fn wrap(text: &str, width: usize, initial_indent: &str, subsequent_indent: &str) -> Vec<String> {
-    let munged: String =
-        expand_tabs(text).chars().map(|c| if WHITESPACE.contains(&c) { ' ' } else { c }).collect();
+    let munged: String = expand_tabs(text).chars().map(|c| if WHITESPACE.contains(&c) { ' ' } else { c }).collect();
     // chunks: runs of spaces and runs of anything else (wordsep_simple_re), as char vectors
     let mut chunks: Vec<Vec<char>> = Vec::new();
     for c in munged.chars() {
@@ -289,12 +288,7 @@ fn matches(a: &[char], b: &[char]) -> usize {
 /// Python's `difflib.get_close_matches(word, possibilities, n, cutoff)`: the best `n` of
 /// `possibilities` whose SequenceMatcher ratio to `word` is at least `cutoff`, best first
 /// (equal ratios: the greater string first, as `heapq.nlargest` orders the pairs).
-pub fn get_close_matches<'a, S: AsRef<str>>(
-    word: &str,
-    possibilities: &'a [S],
-    n: usize,
-    cutoff: f64,
-) -> Vec<&'a str> {
+pub fn get_close_matches<'a, S: AsRef<str>>(word: &str, possibilities: &'a [S], n: usize, cutoff: f64) -> Vec<&'a str> {
     let b: Vec<char> = word.chars().collect();
     let mut fullbcount: HashMap<char, usize> = HashMap::new();
     for c in &b {

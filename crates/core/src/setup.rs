@@ -29,14 +29,18 @@ pub struct Options {
     pub map: Option<PathBuf>,
 }
 
-/// The coupling of the instance `plant` through the mapping file `map` (every problem found,
-/// each naming the variable, as `webtension-cosim` refuses them).
-pub fn plant_coupling(plant: &Component, map: &std::path::Path) -> Result<super::mapping::Coupling, String> {
-    let fail = |problems: Vec<String>| {
-        problems.iter().map(|p| format!("plant {}: {p}", plant.path.display())).collect::<Vec<_>>().join("\n")
-    };
-    let mapping = super::mapping::load_mapping(map).map_err(fail)?;
-    super::mapping::couple(&plant.md, &mapping).map_err(fail)
+/// The aliases of the instance `plant` through the mapping file `map`: the plant checked
+/// against the contract as `webtension-cosim` checks it ([`super::contract::couple`]), every
+/// problem of a plant that does not meet it listed, each naming the variable.
+/// `assume_no_feedthrough`: the plant's outputs are taken as free of its inputs.
+pub fn plant_coupling(
+    plant: &Component,
+    map: &std::path::Path,
+    assume_no_feedthrough: bool,
+) -> Result<super::contract::Aliases, String> {
+    super::contract::couple(&plant.path, Some(map), assume_no_feedthrough)
+        .map(|(c, _)| c.master_aliases())
+        .map_err(|e| e.to_string())
 }
 
 /// A system ready to initialise.
@@ -274,7 +278,7 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         let mut c = Component::open(name, path)?;
         c.no_feedthrough = opts.no_feedthrough.contains(name);
         if let Some(map) = opts.map.as_ref().filter(|_| name == "plant") {
-            c.aliases = plant_coupling(&c, map)?;
+            c.aliases = plant_coupling(&c, map, opts.no_feedthrough.contains(name))?;
         }
         components.push(c);
     }

@@ -475,7 +475,7 @@ pub struct Infos<'a> {
     /// TensionController.
     pub controller: &'a ModelDescription,
     /// The plant's coupling through a mapping file (empty: the plant as it is); run ids include it.
-    pub coupling: &'a super::mapping::Coupling,
+    pub coupling: &'a super::contract::Aliases,
 }
 
 impl Infos<'_> {
@@ -944,7 +944,7 @@ pub fn run_document(
     stop_time: f64,
     step_size: f64,
     guids: &[(&str, &str)],
-    coupling: &super::mapping::Coupling,
+    coupling: &super::contract::Aliases,
 ) -> String {
     let mut fm: Vec<&(&str, &str)> = guids.iter().collect();
     fm.sort();
@@ -965,7 +965,7 @@ pub fn run_document(
     let coupled = if coupling.is_empty() {
         String::new()
     } else {
-        format!("\"coupling\":{{\"plant\":{}}},", super::mapping::canonical(coupling))
+        format!("\"coupling\":{{\"plant\":{}}},", super::contract::canonical(coupling))
     };
     format!(
         "{{\"case\":{},{coupled}\"fmus\":{{{}}},\"format\":{FORMAT},\"step_size\":\"{}\",\"stop_time\":\"{}\",\"values\":{{{}}}}}",
@@ -984,7 +984,7 @@ pub fn run_id(
     stop_time: f64,
     step_size: f64,
     guids: &[(&str, &str)],
-    coupling: &super::mapping::Coupling,
+    coupling: &super::contract::Aliases,
 ) -> String {
     let doc = run_document(case, values, stop_time, step_size, guids, coupling);
     let digest = Sha256::digest(doc.as_bytes());

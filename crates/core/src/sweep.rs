@@ -168,7 +168,7 @@ struct Settings {
     plant: PathBuf,
     controller: PathBuf,
     no_feedthrough: bool,
-    coupling: super::mapping::Coupling,
+    coupling: super::contract::Aliases,
     case: String,
     stop_time: f64,
     step_size: f64,
@@ -226,7 +226,7 @@ fn as_f64(v: Option<Val>) -> Option<f64> {
 
 impl Runner {
     fn new(s: Settings, worker: String) -> Result<Self, String> {
-        let plant_md = super::mapping::view(&Component::open("plant", &s.plant)?.md, &s.coupling);
+        let plant_md = super::contract::view(&Component::open("plant", &s.plant)?.md, &s.coupling);
         let controller_md = Component::open("controller", &s.controller)?.md;
         Ok(Runner { s, system: None, plant_md, controller_md, worker })
     }
@@ -698,10 +698,11 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
     let (plant, controller) = fmu_paths(args, &study)?;
     let plant_component = Component::open("plant", &plant)?;
     let coupling = match args.map.as_ref().or(study.plant_map.as_ref()) {
-        Some(m) => setup::plant_coupling(&plant_component, m).map_err(|e| refused(StudyError(vec![e])))?,
-        None => super::mapping::Coupling::new(),
+        Some(m) => setup::plant_coupling(&plant_component, m, study.assume_no_feedthrough)
+            .map_err(|e| refused(StudyError(vec![e])))?,
+        None => super::contract::Aliases::new(),
     };
-    let pmd = super::mapping::view(&plant_component.md, &coupling);
+    let pmd = super::contract::view(&plant_component.md, &coupling);
     let cmd = Component::open("controller", &controller)?.md;
     let infos = Infos { plant: &pmd, controller: &cmd, coupling: &coupling };
     let runs = study::plan(&study, &infos).map_err(refused)?;

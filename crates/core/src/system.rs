@@ -13,7 +13,7 @@
 //! takes its step (`fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = false)`), in order.
 //! Value references are resolved and buffers allocated once, before the first step.
 
-use super::mapping::{Alias, Coupling};
+use super::contract::{Alias, Aliases};
 use super::md::{ModelDescription, VarType, Variable};
 use super::units::Unit;
 use fmi::fmi2::import::Fmi2Import;
@@ -36,8 +36,8 @@ pub struct Component {
     /// Outputs taken as free of every input (`--assume-no-feedthrough`).
     pub no_feedthrough: bool,
     /// Contract name -> the model's variable and its conversion to SI (a plant mapping file,
-    /// [`super::mapping`]): wherever such a name is used, the alias is meant.
-    pub aliases: Coupling,
+    /// [`super::contract`]): wherever such a name is used, the alias is meant.
+    pub aliases: Aliases,
     /// Its extraction in the cache ([`super::cache`]).
     dir: PathBuf,
     xml: String,
@@ -66,7 +66,7 @@ impl Component {
             path: path.into(),
             md,
             no_feedthrough: false,
-            aliases: Coupling::new(),
+            aliases: Aliases::new(),
             dir,
             xml,
             instance: None,

@@ -103,16 +103,27 @@ fn parse_table(text: &str) -> Result<BTreeMap<String, Unit>, String> {
     Ok(out)
 }
 
-/// The unit `name` of units.toml, or an error naming it and the known ones.
-pub fn unit(name: &str) -> Result<&'static Unit, String> {
-    table().get(name).ok_or_else(|| {
-        format!("unknown unit '{name}' (known: {})", table().keys().cloned().collect::<Vec<_>>().join(", "))
+/// The names of the units of units.toml in the order of the file (the order in which the
+/// Python package lists them).
+pub fn names() -> &'static [String] {
+    static NAMES: OnceLock<Vec<String>> = OnceLock::new();
+    NAMES.get_or_init(|| {
+        let doc: toml_edit::DocumentMut = UNITS_TOML.parse().expect("units.toml (compiled in) is valid");
+        let rows = doc.get("unit").and_then(|u| u.as_table_like()).expect("units.toml has a [unit] table");
+        rows.iter().map(|(k, _)| k.to_string()).collect()
     })
 }
 
-/// The names of the units of units.toml with dimension `dims`.
+/// The unit `name` of units.toml, or an error naming it and the known ones.
+pub fn unit(name: &str) -> Result<&'static Unit, String> {
+    table()
+        .get(name)
+        .ok_or_else(|| format!("unknown unit {} (known: {})", super::pytext::py_repr_str(name), names().join(", ")))
+}
+
+/// The names of the units of units.toml with dimension `dims`, in the file's order.
 pub fn units_of_dimension(dims: &Dims) -> Vec<&'static str> {
-    table().values().filter(|u| &u.dims == dims).map(|u| u.name.as_str()).collect()
+    names().iter().filter(|n| &table()[n.as_str()].dims == dims).map(|n| n.as_str()).collect()
 }
 
 /// A dimension as text: "kg m s^-2", "dimensionless".
