@@ -75,7 +75,7 @@ struct CheckPlantArgs {
     /// Read the model description only; do not run the model.
     #[arg(long)]
     no_trial: bool,
-    /// The controller FMU for the trial's start values [default: <dist>/TensionController.fmu].
+    /// The controller FMU for the trial's start values [default: DIST/TensionController.fmu].
     #[arg(long)]
     controller: Option<PathBuf>,
     /// Folder with TensionController.fmu [default: $WEBTENSION_DIST or dist/].
