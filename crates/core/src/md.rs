@@ -239,3 +239,36 @@ impl ModelDescription {
         self.feedthrough.iter().any(|(_, deps)| deps.iter().any(|d| d == input))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn declared_types_flags_and_declared_dependencies_are_read() {
+        let md = ModelDescription::parse(
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="M" guid="g" generationTool="T 1">
+  <CoSimulation modelIdentifier="M_id" needsExecutionTool="true" canHandleVariableCommunicationStepSize="1"/>
+  <TypeDefinitions><SimpleType name="Force"><Real unit="kN" min="0"/></SimpleType></TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="0" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="f" valueReference="1" causality="output"><Real declaredType="Force"/></ScalarVariable>
+    <ScalarVariable name="g" valueReference="2" causality="output"><Real declaredType="Force" unit="N" min="-1"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="2"/><Unknown index="3" dependencies=""/></Outputs></ModelStructure>
+</fmiModelDescription>"#,
+        )
+        .unwrap();
+        assert_eq!((md.model_identifier.as_str(), md.generation_tool.as_deref()), ("M_id", Some("T 1")));
+        assert!(md.needs_execution_tool && md.can_vary_step);
+        let (f, g) = (md.variable("f").unwrap(), md.variable("g").unwrap());
+        assert_eq!((f.unit.as_deref(), f.min), (Some("kN"), Some(0.0)), "from the declared type");
+        assert_eq!((g.unit.as_deref(), g.min), (Some("N"), Some(-1.0)), "its own attributes win");
+        assert_eq!(
+            md.declared_dependencies,
+            [("f".to_string(), None), ("g".to_string(), Some(Vec::new()))],
+            "no attribute (FMI 2.0's default: every input) is not an empty list"
+        );
+        assert_eq!(md.feedthrough, [("f".to_string(), vec!["u".to_string()]), ("g".to_string(), Vec::new())]);
+    }
+}
