@@ -2,7 +2,7 @@
 //! pair is, as data, for any master.
 //!
 //! A [`Pair`] is the two FMUs (the plant possibly a third-party model seen through its
-//! mapping, [`crate::mapping`]). For a run of a study ([`crate::study::Run`]) it gives the
+//! mapping, [`crate::contract`]). For a run of a study ([`crate::study::Run`]) it gives the
 //! start values (docs/studies.md "What a run does": the case's controller values, the run's
 //! values, the set point, the initial tension of docs/model.md §5.2), both in SI by contract
 //! name ([`Starts`]) and as each FMU takes them ([`Pair::fmu_starts`]: the model's names and
@@ -10,7 +10,7 @@
 //! [`System`] from the same parts; the Python package's FMPy engine executes the spec. One
 //! definition, two engines, the same doubles.
 
-use crate::mapping::{self, Coupling};
+use crate::contract::{self, Aliases, ContractError, Report};
 use crate::md::ModelDescription;
 use crate::metrics::Profile;
 use crate::study::{self, Run, Val, Values};
@@ -30,8 +30,8 @@ pub struct Pair {
     /// Take the plant's outputs as free of its inputs (a plant without dependencies declared).
     pub no_feedthrough: bool,
     /// The plant's mapping onto the contract (empty: its own names are the contract's).
-    pub coupling: Coupling,
-    /// The plant as the rest of the core sees it ([`mapping::view`]).
+    pub coupling: Aliases,
+    /// The plant as the rest of the core sees it ([`contract::view`]).
     pub plant_md: ModelDescription,
     /// The controller's model description.
     pub controller_md: ModelDescription,
@@ -69,10 +69,37 @@ pub fn as_f64(v: Option<Val>) -> Option<f64> {
     }
 }
 
+/// Why a pair could not be made ([`Pair::checked`]).
+#[derive(Debug, thiserror::Error)]
+pub enum PairError {
+    /// The plant does not meet the plant contract ([`ContractError::Refused`], every problem),
+    /// or its FMU or mapping file cannot be read.
+    #[error(transparent)]
+    Contract(#[from] ContractError),
+    /// An FMU that cannot be opened (its message).
+    #[error("{0}")]
+    Fmu(String),
+}
+
 impl Pair {
+    /// The pair of `plant` (checked against the plant contract, through the mapping file `map`
+    /// if given, as every study and run is) and `controller`, with the check's report (its
+    /// [`Report::summary`] is what to tell people about a third-party plant).
+    pub fn checked(
+        plant: &Path,
+        controller: &Path,
+        map: Option<&Path>,
+        assume_no_feedthrough: bool,
+    ) -> Result<(Pair, Report), PairError> {
+        let (coupling, report) = contract::couple(plant, map, assume_no_feedthrough)?;
+        let pair =
+            Pair::open(plant, controller, coupling.master_aliases(), coupling.no_feedthrough).map_err(PairError::Fmu)?;
+        Ok((pair, report))
+    }
+
     /// The pair of these FMUs (their model descriptions read from the extraction cache).
-    pub fn open(plant: &Path, controller: &Path, coupling: Coupling, no_feedthrough: bool) -> Result<Pair, String> {
-        let plant_md = mapping::view(&Component::open("plant", plant)?.md, &coupling);
+    pub fn open(plant: &Path, controller: &Path, coupling: Aliases, no_feedthrough: bool) -> Result<Pair, String> {
+        let plant_md = contract::view(&Component::open("plant", plant)?.md, &coupling);
         let controller_md = Component::open("controller", controller)?.md;
         Ok(Pair { plant: plant.into(), controller: controller.into(), no_feedthrough, coupling, plant_md, controller_md })
     }

@@ -4,7 +4,7 @@
 //! master executes it: the Rust master through [`System`], the Python package's FMPy engine
 //! directly. Both then make the same FMI calls with the same values.
 
-use crate::mapping::{Alias, Coupling};
+use crate::contract::{Alias, Aliases};
 use crate::md::ModelDescription;
 use crate::system::{resolve_in, Component, Conversion, Link, System, Value};
 use std::path::PathBuf;
@@ -16,7 +16,7 @@ pub struct SystemSpec {
     pub components: Vec<(String, PathBuf, bool)>,
     /// Each component's model description and aliases (contract names of a mapped plant), to
     /// resolve names ([`SystemSpec::resolve`]).
-    pub views: Vec<(ModelDescription, Coupling)>,
+    pub views: Vec<(ModelDescription, Aliases)>,
     /// The connections: (source component, its variable, destination component, its
     /// variable, conversion), the variables the models' own.
     pub links: Vec<(usize, String, usize, String, Conversion)>,
@@ -76,7 +76,7 @@ impl SystemSpec {
     pub fn generic(
         fmus: &[(String, PathBuf)],
         connections: &[(String, String)],
-        aliases: &[(String, Coupling)],
+        aliases: &[(String, Aliases)],
         no_feedthrough: &[String],
     ) -> Result<SystemSpec, String> {
         for name in aliases.iter().map(|(n, _)| n).chain(no_feedthrough) {

@@ -45,28 +45,7 @@ impl Raw {
     }
 }
 
-/// Python's repr of a float ("10.0", "0.001", "1e-07").
-pub fn py_float(x: f64) -> String {
-    if x.is_nan() {
-        return "nan".into();
-    }
-    if x.is_infinite() {
-        return if x > 0.0 { "inf" } else { "-inf" }.into();
-    }
-    let a = x.abs();
-    if a != 0.0 && !(1e-4..1e16).contains(&a) {
-        let s = format!("{x:e}");
-        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
-        let e: i32 = e.parse().unwrap_or(0);
-        return format!("{m}e{}{:02}", if e < 0 { "-" } else { "+" }, e.abs());
-    }
-    let s = format!("{x}");
-    if s.contains('.') {
-        s
-    } else {
-        format!("{s}.0")
-    }
-}
+pub use super::pytext::py_float;
 
 /// Named values, in order.
 pub type Values<T> = Vec<(String, T)>;
@@ -418,7 +397,7 @@ pub struct Infos<'a> {
     /// TensionController.
     pub controller: &'a ModelDescription,
     /// The plant's coupling through a mapping file (empty: the plant as it is); run ids include it.
-    pub coupling: &'a super::mapping::Coupling,
+    pub coupling: &'a super::contract::Aliases,
 }
 
 impl Infos<'_> {
@@ -481,7 +460,14 @@ impl<'a> Resolver<'a> {
         let (inst, var) = name.split_once('.').expect("valid");
         let md = self.infos.get(inst).expect("plant or controller");
         let Some(v) = md.variable(var) else {
-            self.problems.push(format!("{where_}: {} has no variable '{var}'", md.model_name));
+            let names: Vec<&str> = md.variables.iter().map(|v| v.name.as_str()).collect();
+            let renamed = self.infos.coupling.iter().find(|(_, a)| a.name == var).filter(|_| inst == "plant");
+            let hint = match (renamed, super::pytext::get_close_matches(var, &names, 1, 0.6).first()) {
+                (Some((c, _)), _) => format!(" (the mapping file makes it the contract's '{c}': use {inst}.{c})"),
+                (None, Some(close)) => format!(" (did you mean '{close}'?)"),
+                (None, None) => String::new(),
+            };
+            self.problems.push(format!("{where_}: {} has no variable '{var}'{hint}", md.model_name));
             return None;
         };
         if !(v.causality == "parameter" || v.causality == "input") || v.variability == "constant" {
@@ -900,7 +886,7 @@ pub fn run_document(
     stop_time: f64,
     step_size: f64,
     guids: &[(&str, &str)],
-    coupling: &super::mapping::Coupling,
+    coupling: &super::contract::Aliases,
 ) -> String {
     let mut fm: Vec<&(&str, &str)> = guids.iter().collect();
     fm.sort();
@@ -921,7 +907,7 @@ pub fn run_document(
     let coupled = if coupling.is_empty() {
         String::new()
     } else {
-        format!("\"coupling\":{{\"plant\":{}}},", super::mapping::canonical(coupling))
+        format!("\"coupling\":{{\"plant\":{}}},", super::contract::canonical(coupling))
     };
     format!(
         "{{\"case\":{},{coupled}\"fmus\":{{{}}},\"format\":{FORMAT},\"step_size\":\"{}\",\"stop_time\":\"{}\",\"values\":{{{}}}}}",
@@ -940,7 +926,7 @@ pub fn run_id(
     stop_time: f64,
     step_size: f64,
     guids: &[(&str, &str)],
-    coupling: &super::mapping::Coupling,
+    coupling: &super::contract::Aliases,
 ) -> String {
     let doc = run_document(case, values, stop_time, step_size, guids, coupling);
     let digest = Sha256::digest(doc.as_bytes());

@@ -9,9 +9,9 @@
 use super::metrics;
 use super::pair::{as_f64, Pair};
 use super::output::{self, Column, Named};
-use super::setup;
+use super::contract::ContractError;
 use super::study::{self, Infos, Run, Study, StudyError, Val};
-use super::system::{Component, System};
+use super::system::System;
 use clap::Args;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -173,7 +173,7 @@ pub struct Settings {
     /// Take the plant's outputs as free of its inputs.
     pub no_feedthrough: bool,
     /// The plant's mapping onto the contract.
-    pub coupling: super::mapping::Coupling,
+    pub coupling: super::contract::Aliases,
     /// The study's case.
     pub case: String,
     /// Stop time \[s\].
@@ -686,14 +686,18 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
         crate::load::preload(lib)?;
     }
     let (plant, controller) = fmu_paths(args, &study)?;
-    let plant_component = Component::open("plant", &plant)?;
-    let coupling = match args.map.as_ref().or(study.plant_map.as_ref()) {
-        Some(m) => setup::plant_coupling(&plant_component, m).map_err(|e| refused(StudyError(vec![e])))?,
-        None => super::mapping::Coupling::new(),
-    };
-    let pmd = super::mapping::view(&plant_component.md, &coupling);
-    let cmd = Component::open("controller", &controller)?.md;
-    let infos = Infos { plant: &pmd, controller: &cmd, coupling: &coupling };
+    let map = args.map.as_ref().or(study.plant_map.as_ref());
+    let (pair, report) =
+        Pair::checked(&plant, &controller, map.map(|m| m.as_path()), study.assume_no_feedthrough).map_err(|e| match e {
+            super::pair::PairError::Contract(ContractError::Refused { .. }) => {
+                refused(StudyError(e.to_string().lines().map(String::from).collect()))
+            }
+            e => e.to_string(),
+        })?;
+    if !report.summary().is_empty() && !args.quiet {
+        eprintln!("{}", report.summary());
+    }
+    let infos = Infos { plant: &pair.plant_md, controller: &pair.controller_md, coupling: &pair.coupling };
     let runs = study::plan(&study, &infos).map_err(refused)?;
     if runs.is_empty() {
         return Err(refused(StudyError(vec!["the study has no runs".into()])));
@@ -706,7 +710,6 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
         eprintln!("{} runs", runs.len());
         return Ok(Summary { rows: 0, ran: 0, failed: 0, seconds: 0.0, threads: 0 });
     }
-    let pair = Pair { plant: plant.clone(), controller: controller.clone(), no_feedthrough: study.assume_no_feedthrough, coupling: coupling.clone(), plant_md: pmd.clone(), controller_md: cmd.clone() };
     let mut store = Store::new(&args.out, &study, &pair, &runs);
     let have = store.open()?;
     let done: BTreeSet<String> =

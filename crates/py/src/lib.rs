@@ -13,7 +13,7 @@ use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::PathBuf;
-use webtension_core::mapping::{self, Coupling};
+use webtension_core::contract::{self, ContractError};
 use webtension_core::md::ModelDescription;
 use webtension_core::metrics::{self, Profile};
 use webtension_core::pair::Pair;
@@ -374,19 +374,51 @@ fn axis_names(py: Python<'_>, study: &Bound<'_, PyDict>) -> PyResult<Vec<String>
 
 // ---------------------------------------------------------------------------- the pair
 
-fn coupling_of(py: Python<'_>, plant: &str, plant_map: Option<&str>) -> PyResult<Coupling> {
-    let Some(map) = plant_map else { return Ok(Coupling::new()) };
-    let md = open_md(py, plant)?;
-    let fail = |problems: Vec<String>| -> Vec<String> {
-        problems.into_iter().map(|p| format!("plant {plant}: {p}")).collect()
-    };
-    let m = match mapping::load_mapping(std::path::Path::new(map)) {
-        Ok(m) => m,
-        Err(e) => return raise_all(py, "PlantError", fail(e)),
-    };
-    match mapping::couple(&md, &m) {
-        Ok(c) => Ok(c),
-        Err(e) => raise_all(py, "PlantError", fail(e)),
+/// The pair of a study or run: the plant checked against the plant contract (PlantError with
+/// every problem, FileNotFoundError for a missing file), both FMUs read (MasterError).
+fn checked_pair(
+    py: Python<'_>,
+    plant: &str,
+    controller: &str,
+    plant_map: Option<&str>,
+    assume: bool,
+) -> PyResult<(Pair, contract::Report)> {
+    use webtension_core::pair::PairError;
+    let map = plant_map.map(std::path::Path::new);
+    match Pair::checked(plant.as_ref(), controller.as_ref(), map, assume) {
+        Ok(p) => Ok(p),
+        Err(PairError::Contract(e @ (ContractError::NoSuchFile { .. } | ContractError::Unreadable { .. }))) => {
+            Err(pyo3::exceptions::PyFileNotFoundError::new_err(e.to_string()))
+        }
+        Err(PairError::Contract(e)) => raise_all(py, "PlantError", e.to_string().lines().map(String::from).collect()),
+        Err(PairError::Fmu(e)) => raise(py, "MasterError", e),
+    }
+}
+
+/// `webtension-cosim check-plant`: the report of the plant `fmu` against the plant contract
+/// (through the mapping file `plant_map`), with the short trial of the model alone when `trial`
+/// (its start values from `controller`; skipped, and the report says so, without one).
+/// Returns (meets the contract, the report's text). FileNotFoundError for a missing file.
+#[pyfunction]
+#[pyo3(signature = (fmu, plant_map=None, assume_no_feedthrough=false, controller=None, trial=true))]
+fn check_plant(
+    py: Python<'_>,
+    fmu: &str,
+    plant_map: Option<&str>,
+    assume_no_feedthrough: bool,
+    controller: Option<&str>,
+    trial: bool,
+) -> PyResult<(bool, String)> {
+    let result = py.detach(|| {
+        let mut report = contract::check_plant(fmu.as_ref(), plant_map.map(std::path::Path::new), assume_no_feedthrough)?;
+        if report.ok() && trial {
+            webtension_core::trial::run_trial(&mut report, fmu.as_ref(), controller.map(std::path::Path::new));
+        }
+        Ok::<_, ContractError>(report)
+    });
+    match result {
+        Ok(report) => Ok((report.ok(), report.text())),
+        Err(e) => Err(pyo3::exceptions::PyFileNotFoundError::new_err(e.to_string())),
     }
 }
 
@@ -399,6 +431,8 @@ struct Plan {
     runs: Vec<Run>,
     /// (study dict, plant, controller, plant_map, assume_no_feedthrough): to pickle a plan
     args: Py<PyTuple>,
+    /// The plant contract check's summary ("" for a plant with nothing to say).
+    summary: String,
 }
 
 fn runs_list<'py>(py: Python<'py>, runs: &[Run]) -> PyResult<Bound<'py, PyList>> {
@@ -441,11 +475,8 @@ impl Plan {
         assume_no_feedthrough: bool,
     ) -> PyResult<Plan> {
         let study = study_from(py, study)?;
-        let coupling = coupling_of(py, plant, plant_map)?;
-        let pair = match Pair::open(plant.as_ref(), controller.as_ref(), coupling, assume_no_feedthrough) {
-            Ok(p) => p,
-            Err(e) => return raise(py, "MasterError", e),
-        };
+        let (pair, report) = checked_pair(py, plant, controller, plant_map, assume_no_feedthrough)?;
+        let summary = report.summary();
         let infos = study::Infos { plant: &pair.plant_md, controller: &pair.controller_md, coupling: &pair.coupling };
         let runs = match study::plan(&study, &infos) {
             Ok(r) => r,
@@ -453,7 +484,7 @@ impl Plan {
         };
         let args =
             PyTuple::new(py, [study_dict(py, &study)?.into_any(), plant.into_pyobject(py)?.into_any(), controller.into_pyobject(py)?.into_any(), plant_map.into_pyobject(py)?.into_any(), PyBool::new(py, assume_no_feedthrough).to_owned().into_any()])?.unbind();
-        Ok(Plan { study, pair, runs, args })
+        Ok(Plan { study, pair, runs, args, summary })
     }
 
     /// Pickled as the arguments it was made from (a Dask worker plans again: cheap).
@@ -533,7 +564,13 @@ impl Plan {
 
     /// The coupling of a mapped plant, canonical (what run ids include; "" for none).
     fn coupling(&self) -> String {
-        mapping::canonical(&self.pair.coupling)
+        contract::canonical(&self.pair.coupling)
+    }
+
+    /// What the plant contract check has to say about the plant ("" for nothing: our WebPlant):
+    /// the conversions it couples through, warnings, notes.
+    fn check_summary(&self) -> String {
+        self.summary.clone()
     }
 
     /// The whole coupled run of `run` (a dict of runs()), recording `record` (None: the
@@ -729,14 +766,14 @@ fn couple(
     no_feedthrough: Option<Vec<String>>,
 ) -> PyResult<SystemSpec> {
     let fmus: Vec<(String, PathBuf)> = fmus.into_iter().map(|(n, p)| (n, PathBuf::from(p))).collect();
-    let aliases: Vec<(String, Coupling)> = aliases
+    let aliases: Vec<(String, contract::Aliases)> = aliases
         .unwrap_or_default()
         .into_iter()
         .map(|(inst, list)| {
             let c = list
                 .into_iter()
                 .map(|(alias, (name, factor, offset))| {
-                    (alias, mapping::Alias { name, factor, offset, unit: "" })
+                    (alias, contract::Alias { name, factor, offset, unit: "", shown_unit: String::new() })
                 })
                 .collect();
             (inst, c)
@@ -958,6 +995,7 @@ fn run_metrics(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(units_table, m)?)?;
+    m.add_function(wrap_pyfunction!(check_plant, m)?)?;
     m.add_function(wrap_pyfunction!(si, m)?)?;
     m.add_function(wrap_pyfunction!(system_data_of, m)?)?;
     m.add_function(wrap_pyfunction!(model_info, m)?)?;
