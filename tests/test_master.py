@@ -1,4 +1,5 @@
-"""The harness master itself: names from model descriptions, ordering, no delay, refusals."""
+"""The FMPy engine (master.py) on the core's coupling: the order the core derives from the
+ModelStructure, no delay in the loop, the shorter last step, the core's refusals."""
 
 import xml.etree.ElementTree as ET
 import zipfile
@@ -6,7 +7,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from webtension_cosim.master import MasterError, System
+from webtension_cosim.errors import MasterError
+from webtension_cosim.master import System
 from webtension_cosim.scenarios import PLANT_CONTROLLER, RECORD, Scenario
 from webtension_cosim.simulation import make_system, simulate
 
@@ -14,10 +16,8 @@ from webtension_cosim.simulation import make_system, simulate
 def test_order_follows_model_structure(fmus):
     plant, controller = fmus
     # whatever order the FMUs are given in, the plant (no feedthrough) is visited first
-    s = System({"controller": controller, "plant": plant}, PLANT_CONTROLLER)
+    s = System.of({"controller": controller, "plant": plant}, PLANT_CONTROLLER)
     assert s.order == ["plant", "controller"]
-    assert all(not deps for deps in s.components["plant"].feedthrough.values())
-    assert s.components["controller"].feedthrough["u_u"], "controller declares direct feedthrough"
 
 
 def test_result_is_structured_array(fmus):
@@ -61,9 +61,9 @@ def test_a_stop_time_off_the_step_grid_ends_with_a_shorter_step(fmus):
 def test_refuses_unknown_variable(fmus):
     plant, controller = fmus
     with pytest.raises(MasterError, match="no variable 'speed'"):
-        System({"plant": plant, "controller": controller}, [("plant.speed", "controller.omega_u")])
+        System.of({"plant": plant, "controller": controller}, [("plant.speed", "controller.omega_u")])
     with pytest.raises(MasterError, match="is output, not input"):
-        System({"plant": plant, "controller": controller}, [("plant.tension", "controller.u_u")])
+        System.of({"plant": plant, "controller": controller}, [("plant.tension", "controller.u_u")])
 
 
 def test_refuses_algebraic_loop(py_plant_fmu, controller_fmu, tmp_path):
@@ -80,4 +80,4 @@ def test_refuses_algebraic_loop(py_plant_fmu, controller_fmu, tmp_path):
                 data = ET.tostring(root)
             out.writestr(info, data)
     with pytest.raises(MasterError, match="algebraic loop"):
-        System({"plant": str(feedthrough), "controller": controller_fmu}, PLANT_CONTROLLER)
+        System.of({"plant": str(feedthrough), "controller": controller_fmu}, PLANT_CONTROLLER)

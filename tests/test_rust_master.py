@@ -140,15 +140,13 @@ def test_the_pythonfmu_plant_runs_under_the_rust_master(rust_master, ssp_file, c
     """pythonfmu's binary embeds the Python of the process that loads it: the Rust master
     loads libpython first (--preload, RTLD_GLOBAL), with this interpreter's module path."""
     lib = libpython()
-    from webtension_cosim.simulation import plant_coupling, scenario_start_values
+    from webtension_cosim.simulation import scenario_start_values
 
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p), PYTHONHOME=sys.base_prefix)
     out = tmp_path / "py.parquet"
     names = ("plant.tension", "plant.omega_u", "controller.u_u")
     # this plant declares its own nominal friction (C_u, b_u): the case's C_hat, b_hat follow it
-    starts = scenario_start_values(
-        Scenario("Case4"), py_plant_fmu, controller_fmu, plant_coupling(py_plant_fmu, None, True)
-    )
+    starts = scenario_start_values(Scenario("Case4"), py_plant_fmu, controller_fmu, assume_no_feedthrough=True)
     sets = []
     for inst, values in starts.items():
         for name, value in values.items():
@@ -197,14 +195,12 @@ def test_a_mapped_vendor_plant_gives_the_harness_doubles(
     master.py does, so every recorded double equals the harness's.  ``system``: the SSP's
     connections (its plant connectors in the contract's units), or --fmu and --connect alone."""
     lib = libpython()
-    from webtension_cosim.simulation import plant_coupling, scenario_start_values
+    from webtension_cosim.simulation import scenario_start_values
 
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p), PYTHONHOME=sys.base_prefix)
     out = tmp_path / "vendor.parquet"
     names = ("plant.tension", "plant.omega_u", "plant.theta_r", "plant.v_r", "plant.R_u", "controller.u_u")
-    starts = scenario_start_values(
-        Scenario("Case4"), vendor_fmu, controller_fmu, plant_coupling(vendor_fmu, vendor_map)
-    )
+    starts = scenario_start_values(Scenario("Case4"), vendor_fmu, controller_fmu, plant_map=vendor_map)
     assert "tension_0" in starts["plant"]  # a start value through the mapping
     args = ["--fmu", f"plant={vendor_fmu}", "--map", vendor_map, "--preload", lib]
     if system == "ssp":
@@ -228,7 +224,7 @@ def _vendor_map(vendor_map, dest, edit) -> Path:
 
 
 @pytest.mark.parametrize(
-    "edit, python_says",
+    "edit, says",
     [
         (
             lambda t: t.replace('tension = "web_force"', 'tension = "web_forse"'),
@@ -251,20 +247,12 @@ def _vendor_map(vendor_map, dest, edit) -> Path:
     ],
     ids=["no-such-variable", "wrong-dimension", "undefined-unit", "unit-over-a-declared-one"],
 )
-def test_a_bad_mapping_is_refused_before_the_run_as_by_python(
-    rust_master, ssp_file, vendor_fmu, vendor_map, tmp_path, edit, python_says
-):
-    """The refusals of the Python checker (contract.couple), with its words, exit code 2."""
-    from webtension_cosim.contract import couple
-    from webtension_cosim.spec import StudyError
-
+def test_a_bad_mapping_is_refused_before_the_run(rust_master, ssp_file, vendor_fmu, vendor_map, tmp_path, edit, says):
+    """The core's contract check refuses the plant before the run, naming the entry: exit code 2."""
     bad = _vendor_map(vendor_map, tmp_path / "bad.map.toml", edit)
-    with pytest.raises(StudyError) as e:
-        couple(vendor_fmu, bad)
-    assert python_says in str(e.value)
     r = run_rust(rust_master, ssp_file, "--fmu", f"plant={vendor_fmu}", "--map", bad, "--stop", "0.01")
     assert r.returncode == 2, (r.returncode, r.stderr)
-    assert python_says in r.stderr, r.stderr
+    assert says in r.stderr, r.stderr
     assert "panicked" not in r.stderr and "ran " not in r.stdout
 
 
@@ -327,7 +315,7 @@ def test_a_linear_transformation_scales_the_connection(rust_master, ssp_file, fm
     r = run_rust(rust_master, ssp, "--variant", "LC", "--stop", "3", "--record", ",".join(names), "--out", out)
     assert r.returncode == 0, r.stderr
     conns = [(s, d) if d != "controller.tension_meas" else ("plant.tension_scaled", d) for s, d in _pairs()]
-    system = System(
+    system = System.of(
         {"plant": fmus[0], "controller": fmus[1]},
         conns,
         aliases={"plant": {"tension_scaled": ("tension", 1.125, 0.25)}},

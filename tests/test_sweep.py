@@ -71,7 +71,7 @@ def test_reused_instances_give_bit_identical_results_in_any_order(fmus, fresh, o
 def test_a_failed_run_is_a_row_and_the_next_run_is_unaffected(fmus, fresh, engine):
     """A run the plant refuses is a failed row with the FMU's reason; the runner's next run
     (on fresh instances) is the run a fresh runner gives."""
-    study = Study(case="Case4", points=(FAILING, {}), stop_time=3.0, record=RECORDED)
+    study = Study(case="Case4", points=(FAILING, {"plant.R_u0": 0.035}), stop_time=3.0, record=RECORDED)
     p = plan(study, *fmus)
     failing, ok = p.runs()
     runner = Runner(p, engine)

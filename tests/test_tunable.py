@@ -21,11 +21,12 @@ def _tuned_run(fmus, stop=10.0):
     sc = Scenario(case="Case4")
     system = make_system(sc, *fmus)
     parts = [system.run(5.0, 1e-3, record=RECORD)]
-    system.components["plant"].set_values({"C_su": 2 * C_U, "C_u": 2 * C_U})  # C_s >= C at every set
+    system.set("plant.C_su", 2 * C_U)  # static friction first: C_s >= C at every set
+    system.set("plant.C_u", 2 * C_U)
     parts.append(system.run(6.0, 1e-3, record=RECORD)[1:])
-    system.components["controller"].set_values({"C_hat": 2 * C_U})
+    system.set("controller.C_hat", 2 * C_U)
     parts.append(system.run(8.0, 1e-3, record=RECORD)[1:])
-    system.components["controller"].set_values({"K_pt": 1.5 * K_PT})
+    system.set("controller.K_pt", 1.5 * K_PT)
     parts.append(system.run(stop, 1e-3, record=RECORD)[1:])
     return system, np.concatenate(parts)
 
@@ -56,7 +57,7 @@ def test_tuned_values_round_trip_through_a_serialized_state(fmus):
     system, first = _tuned_run(fmus, stop=8.5)
     slaves = {n: c.slave for n, c in system.components.items()}
     blobs = {n: bytes(s.serializeFMUstate(s.getFMUstate())) for n, s in slaves.items()}
-    clock = (system.time, system._t0, system._k, system._h)
+    clock = (system.time, system._clock)
     rest = system.run(10.0, 1e-3, record=RECORD)
     # a fresh pair of instances, restored from the bytes, continues identically
     again = make_system(Scenario(case="Case4"), *fmus)
@@ -64,7 +65,7 @@ def test_tuned_values_round_trip_through_a_serialized_state(fmus):
         comp.slave.setFMUstate(comp.slave.deSerializeFMUstate(blobs[n]))
         assert comp.get_value({"plant": "C_u", "controller": "C_hat"}[n]) == pytest.approx(2 * C_U)
     assert again.components["controller"].get_value("K_pt") == pytest.approx(1.5 * K_PT)
-    again.time, again._t0, again._k, again._h = clock
+    again.time, again._clock = clock
     replay = again.run(10.0, 1e-3, record=RECORD)
     system.terminate()
     again.terminate()

@@ -74,7 +74,10 @@ def _plan(args, study):
     from .spec import plan
 
     plant, controller = _fmus(args)
-    return plan(study, plant, controller, args.map, args.assume_no_feedthrough)
+    p = plan(study, plant, controller, args.map, args.assume_no_feedthrough)
+    if p.check_summary():
+        print(p.check_summary(), file=sys.stderr)
+    return p
 
 
 # ------------------------------------------------------------------------------ run
@@ -244,7 +247,9 @@ def _report(table, args, study=None, plant=None, controller=None):
 
         ok, _ = report.ranked(table, args.metric)
         if ok:
-            p = _plan(args, study)
+            from .spec import plan
+
+            p = plan(study, plant, controller, args.map, args.assume_no_feedthrough)
             runs = {r["run_id"]: r for r in p.runs()}
             picked = [runs[ok[0]["run_id"]]] + ([runs[ok[-1]["run_id"]]] if len(ok) > 1 else [])
             names = ["plant.tension", "controller.v_ref", "plant.v_r"]
@@ -318,7 +323,7 @@ def cmd_check_plant(args):
         not args.no_trial,
     )
     print(text)
-    return 0 if ok else 2
+    return 0 if ok else 1
 
 
 def cmd_units(args):

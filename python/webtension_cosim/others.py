@@ -103,7 +103,7 @@ def run_ecospy(plant, controller, case="Case4", stop_time=10.0, step_size=1e-3, 
     from ecospy import EcosSimulation, EcosSimulationStructure
 
     plant_info, controller_info = read_model_info(plant), read_model_info(controller)
-    starts = scenario_start_values(Scenario(case=case), plant, controller)
+    starts = scenario_start_values(Scenario(case=case), plant, controller, as_fmus=True)
     infos = {"plant": plant_info, "controller": controller_info}
     ss = EcosSimulationStructure()
     ss.add_model("plant", os.fspath(plant))

@@ -29,11 +29,15 @@ ENGINES = ("fmpy", "native")
 
 def plan(scenario: Scenario, plant=None, controller=None, plant_map=None, assume_no_feedthrough=False):
     """The scenario as the core plans it (a one-run ``_core.Plan``): PlantError for a plant
-    that does not meet the contract, StudyError for an override that does not fit."""
+    that does not meet the contract, StudyError for an override that does not fit.
+
+    Unlike a study's, a scenario's step need not divide its stop time (the last step is then
+    shorter, docs/interface.md §4.2): the plan's own time grid is one step to the stop time,
+    and :func:`spec` gives the run the scenario's grid."""
     plant, controller = fmu_path("plant", plant), fmu_path("controller", controller)
+    study = scenario.study() | {"step_size": scenario.stop_time}
     return _core.Plan(
-        scenario.study(), os.path.abspath(plant), os.path.abspath(controller), plant_map and str(plant_map),
-        assume_no_feedthrough,
+        study, os.path.abspath(plant), os.path.abspath(controller), plant_map and str(plant_map), assume_no_feedthrough
     )
 
 
@@ -41,15 +45,23 @@ def spec(scenario: Scenario, plant=None, controller=None, record: Sequence[str] 
     """The scenario's run as a ``_core.SystemSpec`` (what an engine executes); ``record`` keeps
     the names the plant has (a third-party plant may lack optional outputs)."""
     p = plan(scenario, plant, controller, **plant_options)
-    return p.spec(p.runs()[0], list(record))
+    return p.spec(p.runs()[0], list(record)).with_(times=(0.0, scenario.stop_time, scenario.step_size))
 
 
-def scenario_start_values(scenario: Scenario, plant=None, controller=None, **plant_options) -> dict:
-    """{instance: {variable: value}}: the scenario's start values as the FMUs take them (the
-    models' names and units), e.g. for another master."""
-    s = spec(scenario, plant, controller, (), **plant_options)
-    names = [name for name, _, _ in s.components]
-    return {names[i]: dict(values) for i, values in enumerate(s.starts)}
+def scenario_start_values(
+    scenario: Scenario, plant=None, controller=None, *, as_fmus: bool = False, **plant_options
+) -> dict:
+    """{instance: {variable: value}}: the scenario's start values, in the order they are set.
+
+    By contract name in SI (``as_fmus`` False: what ``--set`` takes), or as the FMUs take them
+    (``as_fmus`` True: the models' own names and declared units, e.g. for another master's
+    parameter set). They differ only for a plant coupled through a mapping file."""
+    if as_fmus:
+        s = spec(scenario, plant, controller, (), **plant_options)
+        names = [name for name, _, _ in s.components]
+        return {names[i]: dict(values) for i, values in enumerate(s.starts)}
+    p = plan(scenario, plant, controller, **plant_options)
+    return p.starts(p.runs()[0])
 
 
 def make_system(

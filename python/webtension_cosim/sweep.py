@@ -99,6 +99,8 @@ def sweep(
     """
     log = log or (lambda msg: print(msg, file=sys.stderr))
     p = plan(study, plant, controller, plant_map, assume_no_feedthrough)
+    if p.check_summary():
+        log(p.check_summary())
     runs = p.runs()
     if not runs:
         raise StudyError("the study has no runs")

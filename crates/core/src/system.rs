@@ -142,8 +142,12 @@ pub fn resolve_in<'a>(
     };
     match aliases.get(name) {
         Some(a) => Ok((variable(&a.name)?, Some(a))),
-        None => match aliases.iter().find(|(c, a)| a.name == name && *c != name) {
-            // hidden, as contract.py's view hides it: the mapping gives it a contract name
+        None => match aliases
+            .iter()
+            .find(|(c, a)| a.name == name && *c != name && super::contract::contract_term(c).is_some())
+        {
+            // hidden, as the contract's view of a mapped plant hides it: the mapping gives it a
+            // contract name (an alias by another name leaves the model's own name usable)
             Some((c, _)) => Err(format!(
                 "{instance} ({}): '{name}' is the contract's '{c}' through the mapping file: name it {instance}.{c}",
                 md.model_name

@@ -111,3 +111,27 @@ fn monte_carlo_draws_in_the_documented_order() {
     let u = study::unit_samples("mc", 2, 2, 3);
     assert_eq!(u.concat(), draws(3, 4));
 }
+
+#[test]
+fn the_coupled_run_document_of_studies_md() {
+    // docs/studies.md, "Run ids": run 0 of the worked example with tension = web_force in kN
+    let doc = std::fs::read_to_string(common::repo().join("docs/studies.md")).expect("docs/studies.md");
+    let start = doc.find("```\n{\"case\":\"Case4\",\"coupling\"").expect("the coupled document") + 4;
+    let documented = &doc[start..start + doc[start..].find("\n```").unwrap()];
+    let after = &doc[start + documented.len()..];
+    let marker = "whose id is `";
+    let at = after.find(marker).expect("its id") + marker.len();
+    let id = &after[at..at + 16];
+    let alias = |name: &str, factor: f64| webtension_core::contract::Alias {
+        name: name.into(),
+        factor,
+        offset: 0.0,
+        unit: "N",
+        shown_unit: String::new(),
+    };
+    let coupling: webtension_core::contract::Aliases = [("tension".to_string(), alias("web_force", 1000.0))].into();
+    let values =
+        [("controller.tension_ref".to_string(), Val::Real(0.3 * 9.80665)), ("plant.C_u".into(), Val::Real(0.03508394147264078))];
+    assert_eq!(study::run_document("Case4", &values, 10.0, 0.001, &GUIDS, &coupling), documented);
+    assert_eq!(study::run_id("Case4", &values, 10.0, 0.001, &GUIDS, &coupling), id);
+}

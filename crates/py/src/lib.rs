@@ -547,6 +547,16 @@ impl Plan {
         }
     }
 
+    /// The start values of `run` (a dict of runs()) by contract name, SI, per instance, in the
+    /// order they are set: {"plant": {...}, "controller": {...}} (docs/studies.md, "What a run does").
+    fn starts<'py>(&self, py: Python<'py>, run: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.pair.starts(&self.study.case, &run_of(run)?);
+        let d = PyDict::new(py);
+        d.set_item("plant", pairs_dict(py, &s.plant, py_val)?)?;
+        d.set_item("controller", pairs_dict(py, &s.controller, py_val)?)?;
+        Ok(d)
+    }
+
     /// The runs: dicts of index, run_id, values (every value the run sets, SI) and axes.
     fn runs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         runs_list(py, &self.runs)
@@ -564,6 +574,9 @@ impl Plan {
 
     /// The coupling of a mapped plant, canonical (what run ids include; "" for none).
     fn coupling(&self) -> String {
+        if self.pair.coupling.is_empty() {
+            return String::new();
+        }
         contract::canonical(&self.pair.coupling)
     }
 
@@ -994,6 +1007,9 @@ fn run_metrics(
 /// The module.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // the FMUs' log messages (through the fmi crate's `log` records) kept per instance and
+    // thread, so that the native engine's errors carry the FMU's own message
+    webtension_core::log::install();
     m.add_function(wrap_pyfunction!(units_table, m)?)?;
     m.add_function(wrap_pyfunction!(check_plant, m)?)?;
     m.add_function(wrap_pyfunction!(si, m)?)?;
