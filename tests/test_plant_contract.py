@@ -172,7 +172,7 @@ def test_a_plant_without_tension_0_R_u0_and_C_su_takes_them_from_the_controller(
 
 def test_the_master_converts_exactly_as_documented(plant_fmu, controller_fmu):
     """Through an alias: read factor * x + offset; set (v - offset) / factor (docs/plant-contract.md).
-    The model's own name of an aliased variable is the alias's (as a mapping file makes it)."""
+    The model's own name stays usable beside an alias that is not a contract name."""
     f, o = 0.3, 0.7
     s = System.of(
         {"plant": plant_fmu, "controller": controller_fmu},
@@ -184,11 +184,12 @@ def test_the_master_converts_exactly_as_documented(plant_fmu, controller_fmu):
         plant = s.components["plant"]
         assert plant.get_value("tension_0") == (5.0 - o) / f
         assert s.get("plant.t0_odd") == ((5.0 - o) / f) * f + o
-        r = s.run(0.5, 1e-3, record=["plant.tension", "plant.v_odd"])
+        s.run(0.5, 1e-3, record=["plant.tension", "plant.v_odd"])
         v_r = s.run(0.501, 1e-3, record=["plant.v_odd"])  # one step more, to read v_r itself after it
         assert plant.get_value("v_r") * f + o == v_r["plant.v_odd"][-1]
-        with pytest.raises(MasterError, match="name it plant.v_odd"):
-            s.get("plant.v_r")
+        # an alias that is not a contract name leaves the model's own name usable (a mapping
+        # file's contract names hide it: crates/core/src/system.rs, resolve_in)
+        assert s.get("plant.v_r") == plant.get_value("v_r")
     finally:
         s.terminate()
 

@@ -3,6 +3,7 @@ format, run ids and result table (docs/studies.md): a study started by one is fi
 other, and the rows either writes hold the same doubles."""
 
 import math
+import os
 import subprocess
 from pathlib import Path
 
@@ -10,7 +11,6 @@ import pyarrow.parquet as pq
 import pytest
 from test_rust_master import rust_master  # noqa: F401 - the fixture
 
-from webtension_cosim.fmuinfo import read_model_info
 from webtension_cosim.metrics import COLUMNS
 from webtension_cosim.spec import plan, study_from_cli
 from webtension_cosim.sweep import sweep
@@ -63,7 +63,7 @@ def assert_rows_equal(table, reference, run_index=(0, 1, 2)):
 
 def test_the_run_ids_are_those_of_the_python_plan(rust_master, fmus):  # noqa: F811
     study = study_from_cli("Case4", [f"controller.C_hat={','.join(C_HAT)}", "controller.tension_ref=0.3 kgf,0.5 kgf"])
-    ids = [r.run_id for r in plan(study, read_model_info(fmus[0]), read_model_info(fmus[1]))]
+    ids = [r["run_id"] for r in plan(study, fmus[0], fmus[1]).runs()]
     r = rust_sweep(
         rust_master,
         fmus,
@@ -88,7 +88,8 @@ def test_a_study_started_in_python_is_finished_in_rust(rust_master, fmus, refere
     assert "2 of 3 runs have a row already; running the other 1" in r.stderr, r.stderr
     table = rows(out)
     assert_rows_equal(table, reference)
-    assert [r["worker"].count(":") for r in table] == [1, 1, 2]  # Python host:pid, then Rust host:pid:thread
+    here = str(os.getpid())  # worker = host:pid:thread; Python ran in this process, Rust in its own
+    assert [r["worker"].split(":")[1] == here for r in table] == [True, True, False]
     # the trajectory of the run made in Rust is the one Python made
     rid = table[2]["run_id"]
     ours = pq.read_table(tmp_path / "s.parquet.trajectories" / f"{rid}.parquet")
@@ -123,7 +124,8 @@ def test_a_study_started_in_rust_is_finished_in_python(rust_master, fmus, refere
     # Python reads the Rust parts (and Rust's study.json), runs only the missing 1.0x
     table = py_sweep(fmus, out, C_HAT, record=("plant.tension",)).to_pylist()
     assert_rows_equal(table, reference, run_index=(0, 1, 1))  # 1.2x was run 1 of the Rust study
-    assert table[1]["worker"].count(":") == 1 and table[0]["worker"].count(":") == 2
+    here = str(os.getpid())  # worker = host:pid:thread; Python ran in this process, Rust in its own
+    assert [r["worker"].split(":")[1] == here for r in table] == [False, True, False]
 
 
 def test_another_study_in_the_same_output_is_refused(rust_master, fmus, tmp_path):  # noqa: F811
@@ -193,7 +195,6 @@ def test_a_study_files_plant_map_gives_the_python_plan(rust_master, fmus, vendor
     mapping, a plant axis by contract name in N taken to VendorRoll's kN start."""
     import shutil
 
-    from webtension_cosim.contract import couple
     from webtension_cosim.spec import load_study
 
     shutil.copy(vendor_map, tmp_path / "roll.map.toml")
@@ -203,11 +204,10 @@ def test_a_study_files_plant_map_gives_the_python_plan(rust_master, fmus, vendor
         '[[axis]]\nname = "plant.tension_0"\nvalues = ["0.5 kgf", "4.9 N", "1.1x"]\n'
     )
     study = load_study(toml)
-    coupling, _ = couple(vendor_fmu, study.plant_map)
-    runs = plan(study, coupling.view(read_model_info(vendor_fmu)), read_model_info(fmus[1]), coupling)
+    runs = plan(study, controller=fmus[1]).runs()
     r = rust_sweep(rust_master, fmus, tmp_path / "unused.parquet", toml, "--dry-run")
     assert r.returncode == 0, r.stderr
-    assert [line.split()[0] for line in r.stdout.splitlines()] == [x.run_id for x in runs]
+    assert [line.split()[0] for line in r.stdout.splitlines()] == [x["run_id"] for x in runs]
     assert len(runs) == 3
 
 
@@ -223,7 +223,7 @@ def test_a_study_file_runs_as_in_python(rust_master, fmus, tmp_path):  # noqa: F
         "[sampling]\nsamples = 3\nseed = 7\n"
     )
     study = load_study(toml)
-    ids = [r.run_id for r in plan(study, read_model_info(fmus[0]), read_model_info(fmus[1]))]
+    ids = [r["run_id"] for r in plan(study, fmus[0], fmus[1]).runs()]
     out = tmp_path / "lhs.parquet"
     r = rust_sweep(rust_master, fmus, out, toml)
     assert r.returncode == 0, r.stderr

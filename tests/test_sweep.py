@@ -283,7 +283,7 @@ def test_killed_scheduler_then_resume_on_a_new_cluster(fmus, tmp_path):
         _, stderr = study.communicate(timeout=300)
     finally:
         first.close()
-    assert study.returncode == 3, stderr
+    assert study.returncode == 1, stderr  # work done, not all of it: exit 1 (README, exit codes)
     assert "the Dask cluster went away" in stderr and "run the same command again" in stderr
     assert "Traceback" not in stderr
     before = {r["run_id"]: r for r in _rows_in_parts(out)}

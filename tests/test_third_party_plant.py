@@ -77,8 +77,6 @@ def test_a_study_on_the_vendor_plant_gives_the_runs_of_simulate(examples, contro
     import pyarrow.parquet as pq
 
     from webtension_cosim import Study, sweep
-    from webtension_cosim.contract import couple
-    from webtension_cosim.fmuinfo import read_model_info
     from webtension_cosim.spec import plan
 
     fmu, opts = examples["vendor_roll"]
@@ -87,9 +85,8 @@ def test_a_study_on_the_vendor_plant_gives_the_runs_of_simulate(examples, contro
     table = sweep(study, out, workers=1, plant=fmu, controller=controller_fmu, progress=False, log=print, **opts)
     rows = table.to_pylist()
     assert [r["status"] for r in rows] == ["ok", "ok"], rows
-    coupling, _ = couple(fmu, opts["plant_map"])
-    runs = plan(study, coupling.view(read_model_info(fmu)), read_model_info(controller_fmu), coupling)
-    assert [r["run_id"] for r in rows] == [r.run_id for r in runs]
+    runs = plan(study, fmu, controller_fmu, plant_map=opts["plant_map"]).runs()
+    assert [r["run_id"] for r in rows] == [r["run_id"] for r in runs]
     for row, t_ref in zip(rows, (0.3 * 9.80665, 0.5 * 9.80665)):
         fresh = sim(Scenario("Case4", t_ref=t_ref), fmu, **opts)
         traj = pq.read_table(out.with_name("s.parquet.trajectories") / f"{row['run_id']}.parquet")

@@ -30,7 +30,9 @@ from .scenarios import CASES, RECORD
 
 def _fmu_args(p):
     g = p.add_argument_group("FMUs")
-    g.add_argument("--dist", help="folder with WebPlant.fmu and TensionController.fmu (default: see webtension_cosim.fmus)")
+    g.add_argument(
+        "--dist", help="folder with WebPlant.fmu and TensionController.fmu (default: see webtension_cosim.fmus)"
+    )
     g.add_argument("--plant", help="the plant FMU (default <dist>/WebPlant.fmu); checked against the plant contract")
     g.add_argument("--controller", help="the controller FMU (default <dist>/TensionController.fmu)")
     _plant_args(g)
@@ -181,6 +183,18 @@ def _study_from_args(args):
     )
 
 
+def _quiet_dask_connection_logs():
+    """The command says itself when the cluster goes away (and how to finish): distributed's own
+    logged tracebacks of the lost connection would bury that. An application's choice, so the
+    CLI makes it, not the library."""
+    import logging
+
+    import distributed  # noqa: F401 - it sets its loggers' levels when imported: set ours after
+
+    for name in ("distributed.client", "distributed.comm", "distributed.core", "distributed.batched"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
 def cmd_sweep(args):
     from .errors import ResumeError, StudyError
     from .sweep import ClusterLost, sweep
@@ -194,6 +208,8 @@ def cmd_sweep(args):
                 print(r["run_id"], " ".join(f"{k}={v!r}" for k, v in r["axes"].items()))
             print(f"{len(runs)} runs", file=sys.stderr)
             return 0
+        if args.scheduler:
+            _quiet_dask_connection_logs()
         table = sweep(
             study,
             args.out,
@@ -319,7 +335,10 @@ def cmd_check_plant(args):
         except FileNotFoundError:
             controller = None  # the report says the trial was skipped, and why
     ok, text = _core.check_plant(
-        str(args.fmu), args.map, bool(args.assume_no_feedthrough), None if controller is None else str(controller),
+        str(args.fmu),
+        args.map,
+        bool(args.assume_no_feedthrough),
+        None if controller is None else str(controller),
         not args.no_trial,
     )
     print(text)

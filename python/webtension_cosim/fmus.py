@@ -62,8 +62,7 @@ def fmu_path(which: str, given: str | os.PathLike | None = None, folder: str | o
     p = (Path(folder) if folder is not None else dist()) / NAMES[which]
     if not p.exists():
         raise FileNotFoundError(
-            f"{p} not found: build the FMUs with ./build-fmu in a checkout, set WEBTENSION_DIST, "
-            "or pass the FMU's path"
+            f"{p} not found: build the FMUs with ./build-fmu in a checkout, set WEBTENSION_DIST, or pass the FMU's path"
         )
     return p
 

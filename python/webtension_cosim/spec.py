@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field, replace
-from pathlib import Path
 
 from . import _core
 from .errors import StudyError
@@ -83,9 +82,7 @@ def load_study(path) -> Study:
     return _from_core(_core.load_study(str(path)))
 
 
-def study_from_cli(
-    case: str | None = None, sets=(), samples_spec=(), base: Study | None = None, **changes
-) -> Study:
+def study_from_cli(case: str | None = None, sets=(), samples_spec=(), base: Study | None = None, **changes) -> Study:
     """The inline form (``--set NAME=V`` fixed, ``--set NAME=V1,V2`` a grid axis,
     ``--sample NAME=LOW..HIGH`` a sampled axis) added to ``base`` (a study file's, or the default)."""
     fixed, axes = _core.inline(list(sets), list(samples_spec))
@@ -108,8 +105,11 @@ def plan(study: Study, plant=None, controller=None, plant_map=None, assume_no_fe
     plant_map = plant_map or study.plant_map
     assume = study.assume_no_feedthrough if assume_no_feedthrough is None else assume_no_feedthrough
     return _core.Plan(
-        study.to_core(), str(Path(plant).absolute()), str(Path(controller).absolute()),
-        None if plant_map is None else str(plant_map), bool(assume),
+        study.to_core(),
+        str(plant),
+        str(controller),
+        None if plant_map is None else str(plant_map),
+        bool(assume),
     )
 
 

@@ -204,7 +204,9 @@ def case_parameters(case, fmus):
     """{component: {name: value}} of ``case`` at the default set point (0.5 kgf), as the core
     plans them."""
     # (the start values do not depend on how the plant's outputs depend on its inputs)
-    return scenario_start_values(Scenario(case=case), fmus["plant"], fmus["controller"], as_fmus=True, assume_no_feedthrough=True)
+    return scenario_start_values(
+        Scenario(case=case), fmus["plant"], fmus["controller"], as_fmus=True, assume_no_feedthrough=True
+    )
 
 
 def write_ssp(dist, out=None) -> Path:

@@ -1,8 +1,8 @@
 """Values with units (docs/studies.md, "Values and units"): the core's unit table and rules.
 
-    si("0.5 kgf", "N")          # 4.903325
-    si("30 mN.m", "N.m")        # 0.03
-    si("1.2x", "N", base=4.9)   # 5.88
+si("0.5 kgf", "N")          # 4.903325
+si("30 mN.m", "N.m")        # 0.03
+si("1.2x", "N", base=4.9)   # 5.88
 """
 
 from __future__ import annotations
