@@ -13,8 +13,8 @@
 use crate::contract::{self, Aliases, ContractError, Report};
 use crate::md::ModelDescription;
 use crate::metrics::Profile;
-use crate::study::{self, Run, Val, Values};
 use crate::spec::SystemSpec;
+use crate::study::{self, Run, Val, Values};
 use crate::system::{Component, Conversion, Link, System, Value};
 use crate::system_data;
 use std::path::{Path, PathBuf};
@@ -92,8 +92,8 @@ impl Pair {
         assume_no_feedthrough: bool,
     ) -> Result<(Pair, Report), PairError> {
         let (coupling, report) = contract::couple(plant, map, assume_no_feedthrough)?;
-        let pair =
-            Pair::open(plant, controller, coupling.master_aliases(), coupling.no_feedthrough).map_err(PairError::Fmu)?;
+        let pair = Pair::open(plant, controller, coupling.master_aliases(), coupling.no_feedthrough)
+            .map_err(PairError::Fmu)?;
         Ok((pair, report))
     }
 
@@ -101,7 +101,14 @@ impl Pair {
     pub fn open(plant: &Path, controller: &Path, coupling: Aliases, no_feedthrough: bool) -> Result<Pair, String> {
         let plant_md = contract::view(&Component::open("plant", plant)?.md, &coupling);
         let controller_md = Component::open("controller", controller)?.md;
-        Ok(Pair { plant: plant.into(), controller: controller.into(), no_feedthrough, coupling, plant_md, controller_md })
+        Ok(Pair {
+            plant: plant.into(),
+            controller: controller.into(),
+            no_feedthrough,
+            coupling,
+            plant_md,
+            controller_md,
+        })
     }
 
     /// The components and connections of the pair (the plant's ends of a mapped plant are the
@@ -236,13 +243,7 @@ impl Pair {
 
     /// One run as data: `run` of a study of `case`, on the grid `t0 + k step` to `stop`,
     /// recording `record`.
-    pub fn spec(
-        &self,
-        case: &str,
-        run: &Run,
-        record: &[String],
-        times: (f64, f64, f64),
-    ) -> Result<SystemSpec, String> {
+    pub fn spec(&self, case: &str, run: &Run, record: &[String], times: (f64, f64, f64)) -> Result<SystemSpec, String> {
         let (components, links) = self.parts()?;
         let sys = System::new(components, links)?;
         SystemSpec::of_system(&sys, self.fmu_starts(&self.starts(case, run)), record, times)

@@ -9,6 +9,16 @@ use crate::md::ModelDescription;
 use crate::system::{resolve_in, Component, Conversion, Link, System, Value};
 use std::path::PathBuf;
 
+/// A conversion `factor * x + offset` as (factor, offset).
+pub type Affine = (f64, f64);
+
+/// A recorded name: (name as asked, component, the model's variable, conversion to the
+/// name's unit, if any).
+pub type Recorded = (String, usize, String, Option<Affine>);
+
+/// What a name resolves to: (component, the model's variable, conversion to the name's unit).
+pub type Resolved = (usize, String, Option<Affine>);
+
 /// One coupled run.
 #[derive(Clone, Debug)]
 pub struct SystemSpec {
@@ -26,7 +36,7 @@ pub struct SystemSpec {
     pub starts: Vec<Vec<(String, Value)>>,
     /// What to record: (name as asked, component, the model's variable, conversion to the
     /// name's unit `factor * x + offset`, if any).
-    pub record: Vec<(String, usize, String, Option<(f64, f64)>)>,
+    pub record: Vec<Recorded>,
     /// Communication points `start + k step` up to `stop` \[s\].
     pub start_time: f64,
     /// See `start_time`.
@@ -58,7 +68,11 @@ impl SystemSpec {
         Ok(SystemSpec {
             components: sys.components.iter().map(|c| (c.name.clone(), c.path.clone(), c.no_feedthrough)).collect(),
             views: sys.components.iter().map(|c| (c.md.clone(), c.aliases.clone())).collect(),
-            links: sys.links.iter().map(|l| (l.src.0, l.src.1.clone(), l.dst.0, l.dst.1.clone(), l.conversion)).collect(),
+            links: sys
+                .links
+                .iter()
+                .map(|l| (l.src.0, l.src.1.clone(), l.dst.0, l.dst.1.clone(), l.conversion))
+                .collect(),
             order: sys.order.clone(),
             starts,
             record: record.iter().cloned().zip(recorded).map(|(name, (c, var, conv))| (name, c, var, conv)).collect(),
@@ -153,7 +167,7 @@ impl SystemSpec {
 
     /// The component, the model's variable and the conversion to the name's unit behind
     /// `<instance>.<name>` (an alias, or the model's own name).
-    pub fn resolve(&self, qualified: &str) -> Result<(usize, String, Option<(f64, f64)>), String> {
+    pub fn resolve(&self, qualified: &str) -> Result<Resolved, String> {
         let (inst, name) = split_name(qualified)?;
         let c = self.components.iter().position(|(n, _, _)| n == inst).ok_or_else(|| {
             let names: Vec<&str> = self.components.iter().map(|(n, _, _)| n.as_str()).collect();

@@ -6,10 +6,10 @@
 //! `fmi2Reset` (a failed run drops them: the next run starts on fresh ones). Only the main
 //! thread writes results, as they arrive: a part file every `--flush-rows` rows or 2 s.
 
-use super::metrics;
-use super::pair::{as_f64, Pair};
-use super::output::{self, Column, Named};
 use super::contract::ContractError;
+use super::metrics;
+use super::output::{self, Column, Named};
+use super::pair::{as_f64, Pair};
 use super::study::{self, Infos, Run, Study, StudyError, Val};
 use super::system::System;
 use clap::Args;
@@ -290,7 +290,7 @@ impl Runner {
 
 /// The row of a run (docs/studies.md, "What a run does" and "Metrics") from what its engine
 /// gave: the trajectory of what the metrics need (tension, u_u, u_r) and then `record`, and
-/// the set-up time; or the engine's error ("<kind>: <message>"). A tension that is not finite
+/// the set-up time; or the engine's error (`"<kind>: <message>"`). A tension that is not finite
 /// fails the run. The trajectory returned is `time` and `record` (None without a record).
 /// `wall_s` and `worker` are the caller's to fill in.
 pub fn outcome(
@@ -299,7 +299,8 @@ pub fn outcome(
     profile: &metrics::Profile,
     record: &[String],
 ) -> (Row, Option<super::system::Trajectory>) {
-    let mut row = Row { run_id: run.run_id.clone(), run_index: run.index as i64, axes: run.axes.clone(), ..Default::default() };
+    let mut row =
+        Row { run_id: run.run_id.clone(), run_index: run.index as i64, axes: run.axes.clone(), ..Default::default() };
     let checked = result.and_then(|(tr, setup)| {
         let tension = tr.column(1);
         match tension.iter().position(|x| !x.is_finite()) {
@@ -687,8 +688,8 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
     }
     let (plant, controller) = fmu_paths(args, &study)?;
     let map = args.map.as_ref().or(study.plant_map.as_ref());
-    let (pair, report) =
-        Pair::checked(&plant, &controller, map.map(|m| m.as_path()), study.assume_no_feedthrough).map_err(|e| match e {
+    let (pair, report) = Pair::checked(&plant, &controller, map.map(|m| m.as_path()), study.assume_no_feedthrough)
+        .map_err(|e| match e {
             super::pair::PairError::Contract(ContractError::Refused { .. }) => {
                 refused(StudyError(e.to_string().lines().map(String::from).collect()))
             }

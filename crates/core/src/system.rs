@@ -137,9 +137,8 @@ pub fn resolve_in<'a>(
     aliases: &'a Aliases,
     name: &str,
 ) -> Result<(&'a Variable, Option<&'a Alias>), Error> {
-    let variable = |var: &str| {
-        md.variable(var).ok_or_else(|| format!("{instance} ({}) has no variable '{var}'", md.model_name))
-    };
+    let variable =
+        |var: &str| md.variable(var).ok_or_else(|| format!("{instance} ({}) has no variable '{var}'", md.model_name));
     match aliases.get(name) {
         Some(a) => Ok((variable(&a.name)?, Some(a))),
         None => match aliases

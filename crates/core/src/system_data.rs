@@ -130,7 +130,10 @@ fn parse(text: &str) -> Result<SystemData, String> {
     }
     Ok(SystemData {
         cases,
-        load_cell_feedback: doc.get("load_cell_feedback").and_then(|v| v.as_integer()).ok_or("no load_cell_feedback")?,
+        load_cell_feedback: doc
+            .get("load_cell_feedback")
+            .and_then(|v| v.as_integer())
+            .ok_or("no load_cell_feedback")?,
         connections: arr(doc.get("connections"), "connections")?.iter().map(pair).collect::<Result<_, _>>()?,
         record: strings(arr(doc.get("record"), "record")?)?,
         set_points_kgf: f64s(doc.get("set_points_kgf").ok_or("no set_points_kgf")?, "set_points_kgf")?,

@@ -130,8 +130,10 @@ fn the_coupled_run_document_of_studies_md() {
         shown_unit: String::new(),
     };
     let coupling: webtension_core::contract::Aliases = [("tension".to_string(), alias("web_force", 1000.0))].into();
-    let values =
-        [("controller.tension_ref".to_string(), Val::Real(0.3 * 9.80665)), ("plant.C_u".into(), Val::Real(0.03508394147264078))];
+    let values = [
+        ("controller.tension_ref".to_string(), Val::Real(0.3 * 9.80665)),
+        ("plant.C_u".into(), Val::Real(0.03508394147264078)),
+    ];
     assert_eq!(study::run_document("Case4", &values, 10.0, 0.001, &GUIDS, &coupling), documented);
     assert_eq!(study::run_id("Case4", &values, 10.0, 0.001, &GUIDS, &coupling), id);
 }

@@ -8,10 +8,14 @@
 //! (`webtension_cosim.errors`), raised here with the core's message. The native engine runs
 //! with the GIL released.
 
+// The signatures here are the plain tuples and lists Python sees (a record entry, a start
+// value per component): naming each in a type would hide what crosses the boundary.
+#![allow(clippy::type_complexity)]
+
 use pyo3::exceptions::PyValueError;
-use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::IntoPyObjectExt;
 use std::path::PathBuf;
 use webtension_core::contract::{self, ContractError};
 use webtension_core::md::ModelDescription;
@@ -261,7 +265,8 @@ fn study_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Study> {
     }
     if let Some(v) = get("ssv")? {
         let d = v.cast::<PyDict>()?;
-        s.ssv = d.iter().map(|(k, v)| Ok((k.extract()?, PathBuf::from(v.str()?.to_string())))).collect::<PyResult<_>>()?;
+        s.ssv =
+            d.iter().map(|(k, v)| Ok((k.extract()?, PathBuf::from(v.str()?.to_string())))).collect::<PyResult<_>>()?;
     }
     if let Some(v) = get("samples")? {
         s.samples = v.extract()?;
@@ -272,7 +277,8 @@ fn study_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Study> {
     if let Some(v) = get("seed")? {
         s.seed = v.extract()?;
     }
-    for (k, slot) in [("stop_time", &mut s.stop_time), ("step_size", &mut s.step_size), ("settle_band", &mut s.settle_band)]
+    for (k, slot) in
+        [("stop_time", &mut s.stop_time), ("step_size", &mut s.step_size), ("settle_band", &mut s.settle_band)]
     {
         if let Some(v) = get(k)? {
             *slot = v.extract()?;
@@ -410,7 +416,8 @@ fn check_plant(
     trial: bool,
 ) -> PyResult<(bool, String)> {
     let result = py.detach(|| {
-        let mut report = contract::check_plant(fmu.as_ref(), plant_map.map(std::path::Path::new), assume_no_feedthrough)?;
+        let mut report =
+            contract::check_plant(fmu.as_ref(), plant_map.map(std::path::Path::new), assume_no_feedthrough)?;
         if report.ok() && trial {
             webtension_core::trial::run_trial(&mut report, fmu.as_ref(), controller.map(std::path::Path::new));
         }
@@ -482,8 +489,17 @@ impl Plan {
             Ok(r) => r,
             Err(e) => return study_error(py, e.0),
         };
-        let args =
-            PyTuple::new(py, [study_dict(py, &study)?.into_any(), plant.into_pyobject(py)?.into_any(), controller.into_pyobject(py)?.into_any(), plant_map.into_pyobject(py)?.into_any(), PyBool::new(py, assume_no_feedthrough).to_owned().into_any()])?.unbind();
+        let args = PyTuple::new(
+            py,
+            [
+                study_dict(py, &study)?.into_any(),
+                plant.into_pyobject(py)?.into_any(),
+                controller.into_pyobject(py)?.into_any(),
+                plant_map.into_pyobject(py)?.into_any(),
+                PyBool::new(py, assume_no_feedthrough).to_owned().into_any(),
+            ],
+        )?
+        .unbind();
         Ok(Plan { study, pair, runs, args, summary })
     }
 
@@ -521,7 +537,8 @@ impl Plan {
     ) -> PyResult<(Bound<'py, PyDict>, Option<(Vec<String>, Bound<'py, PyBytes>)>)> {
         let mut r = run_of(run)?;
         let axes = run.get_item("axes")?;
-        r.axes = axes.cast::<PyDict>()?.iter().map(|(k, v)| Ok((k.extract()?, val_of(&v)?))).collect::<PyResult<_>>()?;
+        r.axes =
+            axes.cast::<PyDict>()?.iter().map(|(k, v)| Ok((k.extract()?, val_of(&v)?))).collect::<PyResult<_>>()?;
         let result = match (error, trajectory) {
             (Some(e), _) => Err(e),
             (None, Some(t)) => Ok((trajectory_of(t)?, setup_s)),
@@ -670,11 +687,7 @@ impl SystemSpec {
     /// declares it.
     #[getter]
     fn starts(&self, py: Python<'_>) -> PyResult<Vec<Vec<(String, Py<PyAny>)>>> {
-        self.spec
-            .starts
-            .iter()
-            .map(|c| c.iter().map(|(n, v)| Ok((n.clone(), py_value(py, v)?))).collect())
-            .collect()
+        self.spec.starts.iter().map(|c| c.iter().map(|(n, v)| Ok((n.clone(), py_value(py, v)?))).collect()).collect()
     }
 
     /// (name, component, variable, conversion factor/offset to the name's unit or None).
@@ -831,7 +844,8 @@ fn row_of(d: &Bound<'_, PyDict>) -> PyResult<Row> {
         row.metrics[j] = f(m)?;
     }
     if let Some(axes) = d.get_item("axes")? {
-        row.axes = axes.cast::<PyDict>()?.iter().map(|(k, v)| Ok((k.extract()?, val_of(&v)?))).collect::<PyResult<_>>()?;
+        row.axes =
+            axes.cast::<PyDict>()?.iter().map(|(k, v)| Ok((k.extract()?, val_of(&v)?))).collect::<PyResult<_>>()?;
     }
     Ok(row)
 }
@@ -959,7 +973,8 @@ impl NativeRunner {
     ) -> PyResult<(Bound<'py, PyDict>, Option<(Vec<String>, Bound<'py, PyBytes>)>)> {
         let mut r = run_of(run)?;
         let axes = run.get_item("axes")?;
-        r.axes = axes.cast::<PyDict>()?.iter().map(|(k, v)| Ok((k.extract()?, val_of(&v)?))).collect::<PyResult<_>>()?;
+        r.axes =
+            axes.cast::<PyDict>()?.iter().map(|(k, v)| Ok((k.extract()?, val_of(&v)?))).collect::<PyResult<_>>()?;
         let (row, tr) = py.detach(|| self.runner.lock().expect("runner").0.run(&r));
         let tr = tr.map(|t| {
             let bytes: Vec<u8> = t.data.iter().flat_map(|x| x.to_le_bytes()).collect();
