@@ -1,8 +1,8 @@
-//! Quantities a person types ("0.5 kgf", "4.9 N", "1.2x") as SI values, from the same
-//! `units.toml` the Python package reads (python/webtension_cosim/units.toml, compiled in), so
-//! the two sides cannot disagree about a factor.
+//! Quantities a person types ("0.5 kgf", "4.9 N", "1.2x") as SI values, from the table of
+//! units in `crates/core/data/units.toml` (compiled in). The Python package has no table of its
+//! own: `webtension_cosim.units` asks this module, so the two faces cannot disagree about a factor.
 //!
-//! The rules are those of `webtension_cosim.units` (docs/studies.md): a bare number is SI in
+//! The rules (docs/studies.md): a bare number is SI in
 //! the variable's dimension; `"<number> <unit>"` is `number * factor` and the unit must have
 //! the variable's dimension; `"<number>x"` is a factor on a base value.
 
@@ -51,7 +51,7 @@ impl Unit {
     }
 }
 
-const UNITS_TOML: &str = include_str!("../../../python/webtension_cosim/units.toml");
+const UNITS_TOML: &str = include_str!("../data/units.toml");
 
 /// A unit from XML: `name` and its `<BaseUnit>` element (FMI 2.0's, or SSP's `ssc:BaseUnit`:
 /// the same attributes), absent: dimensionless, factor 1.
