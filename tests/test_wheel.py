@@ -36,8 +36,9 @@ def installed(tmp_path_factory):
     env["PATH"] = str(bin_)
     for tool in ("cargo", "rustc", "maturin"):
         assert shutil.which(tool, path=env["PATH"]) is None, tool
+    pip = [str(bin_ / "python"), "-m", "pip", "install", "-q", "--no-index", "--find-links", str(WHEELHOUSE)]
     r = subprocess.run(
-        [str(bin_ / "python"), "-m", "pip", "install", "-q", "--no-index", "--find-links", str(WHEELHOUSE), str(WHEELS[-1])],
+        [*pip, str(WHEELS[-1])],
         capture_output=True,
         text=True,
         env=env,
