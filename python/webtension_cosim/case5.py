@@ -404,7 +404,7 @@ def robustness(out_dir, plant, controller, points=None, workers=None, scheduler=
 
 def summarize_map(rows) -> dict:
     """Where Case 5 is better (ratio < 1) and worse than Case 4, per metric."""
-    out = {"points": len(rows)}
+    out: dict[str, object] = {"points": len(rows)}
     for metric in ("ratio_max_dev_5_10", "ratio_rms_dev", "ratio_rms_dev_5_10"):
         v = np.array([r[metric] for r in rows])
         best, worst = rows[int(np.argmin(v))], rows[int(np.argmax(v))]

@@ -26,6 +26,7 @@ import ctypes
 import shutil
 from collections import deque
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
@@ -123,33 +124,38 @@ class Component:
                 + (f": {why}" if why else "")
             )
 
+    def _live(self) -> FMU2Slave:
+        if self.slave is None:
+            raise MasterError(f"{self.name} is not instantiated")
+        return self.slave
+
     def set_value(self, name: str, value):
         """One start value, typed as the FMU declares the variable."""
-        v = self.variables[name]
+        v, slave = self.variables[name], self._live()
         vr = [v.valueReference]
         if v.type == "Real":
-            self.slave.setReal(vr, [float(value)])
+            slave.setReal(vr, [float(value)])
         elif v.type in ("Integer", "Enumeration"):
             if isinstance(value, bool):
                 raise TypeError(f"{self.name}.{name} is Integer, got a bool")
-            self.slave.setInteger(vr, [int(value)])
+            slave.setInteger(vr, [int(value)])
         elif v.type == "Boolean":
             if not isinstance(value, (bool, np.bool_)):
                 raise TypeError(f"{self.name}.{name} is Boolean, got {value!r}")
-            self.slave.setBoolean(vr, [bool(value)])
+            slave.setBoolean(vr, [bool(value)])
         else:
-            self.slave.setString(vr, [str(value)])
+            slave.setString(vr, [str(value)])
 
     def get_value(self, name: str):
-        v = self.variables[name]
+        v, slave = self.variables[name], self._live()
         vr = [v.valueReference]
         if v.type == "Real":
-            return self.slave.getReal(vr)[0]
+            return slave.getReal(vr)[0]
         if v.type in ("Integer", "Enumeration"):
-            return self.slave.getInteger(vr)[0]
+            return slave.getInteger(vr)[0]
         if v.type == "Boolean":
-            return bool(self.slave.getBoolean(vr)[0])
-        return self.slave.getString(vr)[0]
+            return bool(slave.getBoolean(vr)[0])
+        return slave.getString(vr)[0]
 
     def free(self):
         if self.slave is not None:
@@ -200,10 +206,10 @@ class System:
         self._by_index = list(self.components.values())
         self.order = [self._by_index[i].name for i in spec.order]
         self.time: float | None = None
-        self._clock = (0.0, 0, None)  # (t0, k, h): points t0 + k h, k counted from t0
+        self._clock: tuple[float, int, float | None] = (0.0, 0, None)  # (t0, k, h): points t0 + k h, k counted from t0
         self._stepped = False  # whether a step was taken since initialization (zero_start)
         self._outs: dict[str, list[str]] = {}
-        self._layout = None
+        self._layout: Any = None
 
     @classmethod
     def of(
@@ -379,14 +385,14 @@ class System:
         increasing): a variable-step master, each step ``times[k+1] - times[k]``."""
         if self.time is None:
             raise MasterError("initialize() first")
-        times = np.asarray(times, dtype=np.float64)
-        if len(times) < 1 or abs(times[0] - self.time) > 1e-9 * max(1.0, abs(self.time)):
+        points = np.asarray(times, dtype=np.float64)
+        if len(points) < 1 or abs(points[0] - self.time) > 1e-9 * max(1.0, abs(self.time)):
             raise ValueError(f"the first communication point must be the current time {self.time} s")
-        steps = np.diff(times)
+        steps = np.diff(points)
         if np.any(~(steps > 0)):
             raise ValueError("communication points must increase")
-        out = self._run(times, steps, record)
-        self._clock, self.time = (float(times[-1]), 0, None), float(times[-1])
+        out = self._run(points, steps, record)
+        self._clock, self.time = (float(points[-1]), 0, None), float(points[-1])
         return out
 
     def _run(self, times: np.ndarray, steps: np.ndarray, record: Sequence[str]) -> np.ndarray:

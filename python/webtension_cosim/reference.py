@@ -66,7 +66,7 @@ def run_reference(scenario: Scenario, plant, controller, engine: str = "fmpy") -
 def summarize(result: np.ndarray) -> dict:
     return {
         name: {"sha256": digest(result[name]), "every_100th": [float(x) for x in result[name][::DECIMATE]]}
-        for name in result.dtype.names
+        for name in result.dtype.names or ()
     }
 
 

@@ -176,7 +176,14 @@ def plot_best_worst(trajectories: dict, labels: dict, t_ref: dict, path):
         ax.axhline(t_ref[rid], color=line.get_color(), ls="--", lw=0.7)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("tension [N]")
-    sec = ax.secondary_yaxis("right", functions=(lambda n: n / G, lambda k: k * G))
+
+    def kgf(n):
+        return n / G
+
+    def newton(k):
+        return k * G
+
+    sec = ax.secondary_yaxis("right", functions=(kgf, newton))
     sec.set_ylabel("tension [kgf]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)

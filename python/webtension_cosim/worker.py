@@ -75,7 +75,7 @@ _LOCAL = threading.local()
 
 
 def _as_bytes(result: np.ndarray) -> tuple[list[str], bytes]:
-    names = list(result.dtype.names)
+    names = list(result.dtype.names or ())
     return names, np.column_stack([result[n] for n in names]).astype("<f8").tobytes()
 
 
