@@ -9,6 +9,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from webtension_cosim import Study, sweep
+from webtension_cosim.results import read_table
 
 EXECUTION = {"wall_s", "setup_s", "worker"}
 RECORD = ("plant.tension", "plant.omega_u", "plant.omega_r", "controller.u_u", "controller.u_r")
@@ -56,6 +57,9 @@ def test_the_paper_cases_give_the_same_table_with_either_engine(fmus, case, tmp_
     rows = pq.read_table(fmpy_table).to_pylist()
     assert [r["status"] for r in rows] == ["ok", "ok"], rows
     assert _assert_bit_identical(fmpy_table, native_table) > 10
+    # the table as a DataFrame (pandas is a dependency of the package)
+    df = read_table(native_table).to_pandas()
+    assert list(df["status"]) == ["ok", "ok"] and df["final_tension"].dtype == "float64"
 
 
 def test_the_vendor_plant_gives_the_same_table_with_either_engine(vendor_fmu, vendor_map, controller_fmu, tmp_path):
