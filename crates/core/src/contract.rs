@@ -658,7 +658,7 @@ fn contract_names() -> String {
 }
 
 fn unknown_unit(unit: &str) -> String {
-    units::unit(unit).err().unwrap_or_else(|| format!("unknown unit {}", py_repr_str(unit)))
+    units::unit(unit).err().map(|e| e.to_string()).unwrap_or_else(|| format!("unknown unit {}", py_repr_str(unit)))
 }
 
 /// "tension" or, when the model's name differs, "tension (web_force)".

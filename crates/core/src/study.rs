@@ -155,7 +155,7 @@ fn time_value(v: &Raw, what: &str) -> Result<f64, String> {
     if q.relative {
         return Err(format!("{what}: {} cannot be a factor", v.repr()));
     }
-    units::si_value(&q, Some(units::unit("s")?), None)
+    Ok(units::si_value(&q, Some(units::unit("s")?), None)?)
 }
 
 /// A study from a TOML file (docs/studies.md, "The study file").
@@ -251,7 +251,7 @@ pub fn study_from_toml(data: &toml::Table, base: &Path, name: &str) -> Result<St
                 Raw::Str(s) => units::parse(s)?,
                 Raw::Bool(_) => return Err("not a number".into()),
             };
-            units::si_value(&q, Some(units::unit("N")?), None)
+            Ok(units::si_value(&q, Some(units::unit("N")?), None)?)
         }) {
             Ok(b) => band = b,
             Err(e) => problems.push(format!("[metrics] settle_band: {e}")),
@@ -547,7 +547,7 @@ impl<'a> Resolver<'a> {
                         Raw::Bool(b) => return Err(format!("{} is not a number", if *b { "True" } else { "False" })),
                     };
                     let base = if q.relative { self.base_si(name, fixed) } else { None };
-                    units::si_value(&q, declared.as_ref(), base)
+                    Ok(units::si_value(&q, declared.as_ref(), base)?)
                 })();
                 let x = match r {
                     Ok(x) => x,

@@ -114,11 +114,71 @@ pub fn names() -> &'static [String] {
     })
 }
 
-/// The unit `name` of units.toml, or an error naming it and the known ones.
-pub fn unit(name: &str) -> Result<&'static Unit, String> {
-    table()
-        .get(name)
-        .ok_or_else(|| format!("unknown unit {} (known: {})", super::pytext::py_repr_str(name), names().join(", ")))
+/// Why a quantity or a unit was refused: the names and values at fault. Its text (Display) is
+/// the message a person reads.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum UnitError {
+    /// A unit that units.toml does not have.
+    #[error("unknown unit {} (known: {})", super::pytext::py_repr_str(.name), names().join(", "))]
+    Unknown {
+        /// The unit as given.
+        name: String,
+    },
+    /// Text that is not `<number>`, `<number> <unit>` or `<number>x`.
+    #[error("{text:?} is not a number with an optional unit (e.g. '0.5 kgf', '4.9 N', '1.2x')")]
+    NotAQuantity {
+        /// The text as given.
+        text: String,
+    },
+    /// `"1.2x"` for a variable with no base value.
+    #[error("{number}x: a factor needs a base value, and this variable has none")]
+    FactorWithoutBase {
+        /// The factor.
+        number: f64,
+    },
+    /// A unit of another dimension than the variable's.
+    #[error("{}", dimension_message(.unit, .unit_dims, .expected, .expected_dims))]
+    Dimension {
+        /// The unit given.
+        unit: String,
+        /// Its dimension.
+        unit_dims: Dims,
+        /// The variable's unit.
+        expected: String,
+        /// Its dimension.
+        expected_dims: Dims,
+    },
+    /// A unit with a dimension for a variable that declares none.
+    #[error("unit '{unit}' given for a variable without a unit")]
+    UnitForUnitless {
+        /// The unit given.
+        unit: String,
+    },
+}
+
+/// Callers that still report as text take a unit error's message.
+impl From<UnitError> for String {
+    fn from(e: UnitError) -> String {
+        e.to_string()
+    }
+}
+
+fn dimension_message(unit: &str, unit_dims: &Dims, expected: &str, expected_dims: &Dims) -> String {
+    let mut msg = format!(
+        "unit '{unit}' ({}) does not fit '{expected}' ({})",
+        describe_dims(unit_dims),
+        describe_dims(expected_dims)
+    );
+    let fitting = units_of_dimension(expected_dims);
+    if !fitting.is_empty() {
+        msg += &format!("; use one of: {}", fitting.join(", "));
+    }
+    msg
+}
+
+/// The unit `name` of units.toml, or [`UnitError::Unknown`].
+pub fn unit(name: &str) -> Result<&'static Unit, UnitError> {
+    table().get(name).ok_or_else(|| UnitError::Unknown { name: name.to_string() })
 }
 
 /// The names of the units of units.toml with dimension `dims`, in the file's order.
@@ -196,9 +256,9 @@ fn number_len(s: &str) -> Option<usize> {
 }
 
 /// Parses `"<number>"`, `"<number> <unit>"` or `"<number>x"`.
-pub fn parse(text: &str) -> Result<Quantity, String> {
+pub fn parse(text: &str) -> Result<Quantity, UnitError> {
     let s = text.trim();
-    let bad = || format!("{text:?} is not a number with an optional unit (e.g. '0.5 kgf', '4.9 N', '1.2x')");
+    let bad = || UnitError::NotAQuantity { text: text.to_string() };
     let n = number_len(s).ok_or_else(bad)?;
     let number: f64 = s[..n].parse().map_err(|_| bad())?;
     let rest = s[n..].trim();
@@ -214,29 +274,21 @@ pub fn parse(text: &str) -> Result<Quantity, String> {
 
 /// The SI value of `q` for a variable whose declared unit is `expected` (None: none);
 /// `base` is the SI base value of a factor ("1.2x").
-pub fn si_value(q: &Quantity, expected: Option<&Unit>, base: Option<f64>) -> Result<f64, String> {
+pub fn si_value(q: &Quantity, expected: Option<&Unit>, base: Option<f64>) -> Result<f64, UnitError> {
     if q.relative {
-        let b =
-            base.ok_or_else(|| format!("{}x: a factor needs a base value, and this variable has none", q.number))?;
+        let b = base.ok_or(UnitError::FactorWithoutBase { number: q.number })?;
         return Ok(q.number * b);
     }
     let Some(name) = &q.unit else { return Ok(q.number) };
     let u = unit(name)?;
     match expected {
-        Some(e) if !u.fits(e) => {
-            let fitting = units_of_dimension(&e.dims);
-            let mut msg = format!(
-                "unit '{name}' ({}) does not fit '{}' ({})",
-                describe_dims(&u.dims),
-                e.name,
-                describe_dims(&e.dims)
-            );
-            if !fitting.is_empty() {
-                msg += &format!("; use one of: {}", fitting.join(", "));
-            }
-            Err(msg)
-        }
-        None if u.dims != [0; 8] => Err(format!("unit '{name}' given for a variable without a unit")),
+        Some(e) if !u.fits(e) => Err(UnitError::Dimension {
+            unit: name.clone(),
+            unit_dims: u.dims,
+            expected: e.name.clone(),
+            expected_dims: e.dims,
+        }),
+        None if u.dims != [0; 8] => Err(UnitError::UnitForUnitless { unit: name.clone() }),
         _ => Ok(q.number * u.factor),
     }
 }
@@ -257,9 +309,14 @@ mod tests {
     #[test]
     fn a_unit_of_another_dimension_is_refused_naming_both() {
         let e = si_value(&parse("0.5 kgf").unwrap(), Some(unit("V").unwrap()), None).unwrap_err();
-        assert!(e.contains("'kgf'") && e.contains("'V'") && e.contains("mV"), "{e}");
-        assert!(parse("3 furlong").unwrap_err().contains("unknown unit 'furlong'"));
-        assert!(parse("abc").is_err() && parse("1.2.3").is_err() && parse(".").is_err());
+        assert!(matches!(&e, UnitError::Dimension { unit, expected, .. } if unit == "kgf" && expected == "V"), "{e:?}");
+        assert!(e.to_string().contains("use one of: V, mV"), "{e}"); // the message lists what fits
+        assert_eq!(parse("3 furlong").unwrap_err(), UnitError::Unknown { name: "furlong".into() });
+        for bad in ["abc", ".", "x"] {
+            assert_eq!(parse(bad).unwrap_err(), UnitError::NotAQuantity { text: bad.into() });
+        }
+        // a number, then what is not a unit
+        assert_eq!(parse("1.2.3").unwrap_err(), UnitError::Unknown { name: ".3".into() });
         assert_eq!(parse("-.5e-3 s").unwrap().number, -0.5e-3);
     }
 
@@ -268,13 +325,16 @@ mod tests {
         let n = unit("N").unwrap();
         assert_eq!(si_value(&parse("250 gf").unwrap(), Some(n), None).unwrap(), 250.0 * 0.00980665);
         let e = si_value(&parse("1.2x").unwrap(), Some(n), None).unwrap_err();
-        assert!(e.contains("needs a base"), "{e}");
+        assert_eq!(e, UnitError::FactorWithoutBase { number: 1.2 });
         let rad_s = unit("rad/s").unwrap();
         let w = si_value(&parse("60 rpm").unwrap(), Some(rad_s), None).unwrap();
         assert!((w - 2.0 * std::f64::consts::PI).abs() <= 1e-15 * w, "{w}");
         let a = si_value(&parse("180 deg").unwrap(), Some(unit("rad").unwrap()), None).unwrap();
         assert!((a - std::f64::consts::PI).abs() <= 1e-15 * a, "{a}");
         // rad/s is not 1/s: FMI counts rad as a base unit
-        assert!(si_value(&parse("1 rad/s").unwrap(), Some(unit("m/s").unwrap()), None).is_err());
+        let e = si_value(&parse("1 rad/s").unwrap(), Some(unit("m/s").unwrap()), None).unwrap_err();
+        assert!(matches!(e, UnitError::Dimension { .. }), "{e:?}");
+        let e = si_value(&parse("1 N").unwrap(), None, None).unwrap_err();
+        assert_eq!(e, UnitError::UnitForUnitless { unit: "N".into() });
     }
 }
