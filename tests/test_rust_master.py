@@ -374,6 +374,16 @@ def test_an_algebraic_loop_is_refused_naming_it(rust_master, ssp_file, py_plant_
     assert "plant.tension -> controller.tension_meas" in r.stderr and "controller.u_u -> plant.u_u" in r.stderr
 
 
+def test_a_run_the_fmu_refuses_exits_1_with_the_fmu_s_message(rust_master, ssp_file, tmp_path):
+    """Inputs accepted, the run started: the plant refuses R_u0 below R_core at initialization.
+    Exit status 1 (work done, not all of it succeeded), the FMU's reason on stderr, no table."""
+    out = tmp_path / "never.csv"
+    r = run_rust(rust_master, ssp_file, "--set", "plant.R_u0=0.01", "--out", out)
+    assert r.returncode == 1, (r.returncode, r.stderr)
+    assert "R_u0" in r.stderr and "R_core" in r.stderr, r.stderr
+    assert "panicked" not in r.stderr and not out.exists()
+
+
 @pytest.mark.parametrize(
     "args, message",
     [

@@ -139,7 +139,8 @@ def test_another_study_in_the_same_output_is_refused(rust_master, fmus, tmp_path
 def test_a_failed_run_is_a_row_with_the_fmu_s_message(rust_master, fmus, tmp_path):  # noqa: F811
     out = tmp_path / "f.parquet"
     r = rust_sweep(rust_master, fmus, out, "--set", "plant.R_u0=0.035,0.01", "--stop", "1", "--threads", "2")
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 1, r.stderr  # work done, not all of it succeeded (README, "Exit status")
+    assert "1 of 2 runs failed" in r.stderr, r.stderr
     ok, failed = rows(out)
     assert ok["status"] == "ok" and ok["error"] is None and ok["final_tension"] > 4.0
     assert failed["status"] == "failed" and "R_u0" in failed["error"] and "R_core" in failed["error"], failed["error"]

@@ -465,6 +465,9 @@ def main(argv=None):
     args = parser().parse_args(argv)
     try:
         return args.func(args) or 0
+    except KeyboardInterrupt:  # README, "Exit status": what was done so far is kept
+        print(f"webtension-cosim {args.command}: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # `... | head`: the reader has gone, nothing to report
         import os
 

@@ -142,7 +142,8 @@ fn main() -> ExitCode {
     if let Cmd::CheckPlant(args) = &cli.cmd {
         return check_plant(args);
     }
-    // the master's commands: a refused input or a failed run is exit code 2, its message on stderr
+    // the master's commands: exit status 2 for a refusal before any run, 1 for a run that
+    // failed (webtension_core::exit, README "Exit status"), the message on stderr
     let master = match &cli.cmd {
         Cmd::Run(args) => Some(("run", webtension_core::run::run(args))),
         Cmd::Sweep(args) => Some(("sweep", webtension_core::sweep::main(args))),
@@ -153,7 +154,7 @@ fn main() -> ExitCode {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("webtension {name}: {e}");
-                ExitCode::from(2)
+                ExitCode::from(e.exit_status())
             }
         };
     }

@@ -28,6 +28,7 @@
 
 pub mod cache;
 pub mod contract;
+pub mod exit;
 pub mod load;
 pub mod log;
 pub mod mapping;

@@ -1,5 +1,6 @@
 //! `webtension run`: one run of a system, its trajectory as CSV or Parquet.
 
+use super::exit::CommandError;
 use super::output;
 use super::setup::{self, Options};
 use super::units;
@@ -99,7 +100,49 @@ impl RunArgs {
 }
 
 /// Runs `webtension run`.
-pub fn run(args: &RunArgs) -> Result<(), String> {
+pub fn run(args: &RunArgs) -> Result<(), CommandError> {
+    use CommandError::{Failed, Refused};
+    let (mut p, stop, step, record) = prepare(args).map_err(Refused)?;
+    let order: Vec<&str> = p.system.order.iter().map(|&i| p.system.components[i].name.as_str()).collect();
+    let order = order.join(" -> ");
+    let t0 = std::time::Instant::now();
+    p.system.initialize(&p.start, p.start_time).map_err(Failed)?;
+    let t1 = std::time::Instant::now();
+    let tr = p.system.run(stop, step, false).map_err(Failed)?;
+    let t2 = std::time::Instant::now();
+    p.system.terminate();
+    println!(
+        "ran {}: {} communication points, t = {} .. {} s, step {} s, order {order}",
+        args.system.as_ref().map(|s| s.display().to_string()).unwrap_or_else(|| "the FMUs".into())
+            + &args.variant.as_ref().map(|v| format!(" ({v})")).unwrap_or_default(),
+        tr.rows(),
+        p.start_time,
+        stop,
+        step,
+    );
+    println!(
+        "  load + instantiate + initialize {:.1} ms, {} steps {:.2} ms ({:.0} ns per step)",
+        (t1 - t0).as_secs_f64() * 1e3,
+        tr.rows() - 1,
+        (t2 - t1).as_secs_f64() * 1e3,
+        (t2 - t1).as_secs_f64() * 1e9 / (tr.rows().max(2) - 1) as f64
+    );
+    if let Some(out) = &args.out {
+        output::write_trajectory(out, &tr).map_err(Failed)?;
+        println!("wrote {}: {} rows, time + {} columns", out.display(), tr.rows(), record.len());
+    }
+    let last = &tr.data[(tr.rows() - 1) * tr.names.len()..];
+    for (name, x) in tr.names.iter().zip(last).skip(1).take(12) {
+        println!("  {name:32} {x:>14.6}  (at t = {} s)", last[0]);
+    }
+    if record.len() > 12 {
+        println!("  ... {} more", record.len() - 12);
+    }
+    Ok(())
+}
+
+/// Everything `run` checks and sets up before the first FMU call: a problem here is a refusal.
+fn prepare(args: &RunArgs) -> Result<(setup::Prepared, f64, f64, Vec<String>), String> {
     let stop = args.stop.as_deref().map(|s| seconds("--stop", s)).transpose()?;
     let step = args.step.as_deref().map(|s| seconds("--step", s)).transpose()?;
     if let Some(out) = &args.out {
@@ -134,40 +177,5 @@ pub fn run(args: &RunArgs) -> Result<(), String> {
             .collect(),
     };
     p.system.prepare(&record)?;
-    let order: Vec<&str> = p.system.order.iter().map(|&i| p.system.components[i].name.as_str()).collect();
-    let order = order.join(" -> ");
-    let t0 = std::time::Instant::now();
-    p.system.initialize(&p.start, p.start_time)?;
-    let t1 = std::time::Instant::now();
-    let tr = p.system.run(stop, step, false)?;
-    let t2 = std::time::Instant::now();
-    p.system.terminate();
-    println!(
-        "ran {}: {} communication points, t = {} .. {} s, step {} s, order {order}",
-        args.system.as_ref().map(|s| s.display().to_string()).unwrap_or_else(|| "the FMUs".into())
-            + &args.variant.as_ref().map(|v| format!(" ({v})")).unwrap_or_default(),
-        tr.rows(),
-        p.start_time,
-        stop,
-        step,
-    );
-    println!(
-        "  load + instantiate + initialize {:.1} ms, {} steps {:.2} ms ({:.0} ns per step)",
-        (t1 - t0).as_secs_f64() * 1e3,
-        tr.rows() - 1,
-        (t2 - t1).as_secs_f64() * 1e3,
-        (t2 - t1).as_secs_f64() * 1e9 / (tr.rows().max(2) - 1) as f64
-    );
-    if let Some(out) = &args.out {
-        output::write_trajectory(out, &tr)?;
-        println!("wrote {}: {} rows, time + {} columns", out.display(), tr.rows(), record.len());
-    }
-    let last = &tr.data[(tr.rows() - 1) * tr.names.len()..];
-    for (name, x) in tr.names.iter().zip(last).skip(1).take(12) {
-        println!("  {name:32} {x:>14.6}  (at t = {} s)", last[0]);
-    }
-    if record.len() > 12 {
-        println!("  ... {} more", record.len() - 12);
-    }
-    Ok(())
+    Ok((p, stop, step, record))
 }

@@ -663,6 +663,8 @@ pub struct Summary {
     pub ran: usize,
     /// Of which failed.
     pub failed: usize,
+    /// Rows of the table with status "failed" (this call's and earlier ones').
+    pub failed_rows: usize,
     /// Wall time of the runs, s.
     pub seconds: f64,
     /// Worker threads.
@@ -709,7 +711,7 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
             println!("{} {}", r.run_id, axes.join(" "));
         }
         eprintln!("{} runs", runs.len());
-        return Ok(Summary { rows: 0, ran: 0, failed: 0, seconds: 0.0, threads: 0 });
+        return Ok(Summary { rows: 0, ran: 0, failed: 0, failed_rows: 0, seconds: 0.0, threads: 0 });
     }
     let mut store = Store::new(&args.out, &study, &pair, &runs);
     let have = store.open()?;
@@ -804,7 +806,8 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
     let seconds = t0.elapsed().as_secs_f64();
     let ids: Vec<String> = runs.iter().map(|r| r.run_id.clone()).collect();
     let table = store.consolidate(&ids)?;
-    Ok(Summary { rows: table.len(), ran: todo.len(), failed, seconds, threads })
+    let failed_rows = table.iter().filter(|r| r.status != "ok").count();
+    Ok(Summary { rows: table.len(), ran: todo.len(), failed, failed_rows, seconds, threads })
 }
 
 fn val_repr(v: &Val) -> String {
@@ -824,8 +827,8 @@ fn val_json(v: &Val) -> serde_json::Value {
 }
 
 /// `webtension sweep` as the command line runs it.
-pub fn main(args: &SweepArgs) -> Result<(), String> {
-    let s = sweep(args)?;
+pub fn main(args: &SweepArgs) -> Result<(), crate::exit::CommandError> {
+    let s = sweep(args).map_err(crate::exit::CommandError::Refused)?;
     if s.threads > 0 {
         println!(
             "wrote {}: {} rows ({} run now on {} threads in {:.2} s, {:.0} runs/s, {} failed)",
@@ -837,6 +840,15 @@ pub fn main(args: &SweepArgs) -> Result<(), String> {
             if s.seconds > 0.0 { s.ran as f64 / s.seconds } else { 0.0 },
             s.failed
         );
+    }
+    // as webtension-cosim sweep: the table is not all "ok" (this call's runs or earlier ones')
+    if s.failed_rows > 0 {
+        return Err(crate::exit::CommandError::Failed(format!(
+            "{} of {} runs failed (their rows in {} say why; --retry-failed runs them again)",
+            s.failed_rows,
+            s.rows,
+            args.out.display()
+        )));
     }
     Ok(())
 }
