@@ -174,6 +174,15 @@ def test_the_pythonfmu_plant_runs_under_the_rust_master(rust_master, ssp_file, c
     assert_bits_equal(table(out), harness, names)
 
 
+def test_a_pythonfmu_plant_without_libpython_says_to_preload_it(rust_master, ssp_file, py_plant_fmu):
+    """Without --preload the pythonfmu binary cannot resolve Python's symbols: the run fails
+    (exit status 1) with the loader's message and what to do about it."""
+    r = run_rust(rust_master, ssp_file, "--fmu", f"plant={py_plant_fmu}", "--assume-no-feedthrough", "plant")
+    assert r.returncode == 1, (r.returncode, r.stderr)
+    assert "undefined symbol" in r.stderr and "--preload" in r.stderr and "libpython" in r.stderr, r.stderr
+    assert "panicked" not in r.stderr
+
+
 def _start_sets(starts: dict) -> list:
     """--set arguments of scenario_start_values (the connected tension_meas left to the connection)."""
     sets = []

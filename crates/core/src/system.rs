@@ -111,14 +111,17 @@ impl Component {
             // the cached extraction, seen through a folder of links (no unzip)
             let dir = super::cache::import_dir(&self.dir, self.md.once_per_process)
                 .map_err(|e| format!("{}: cannot import {}: {e}", self.name, self.path.display()))?;
-            let imp = Fmi2Import::new(dir, &self.xml)
-                .map_err(|e| format!("{}: cannot import {}: {e}", self.name, self.path.display()))?;
+            let imp = Fmi2Import::new(dir, &self.xml).map_err(|e| {
+                let e = e.to_string();
+                format!("{}: cannot import {}: {e}{}", self.name, self.path.display(), host_hint(&e))
+            })?;
             self.import = Some(imp);
         }
         let imp = self.import.as_ref().expect("imported above");
         let _ = imp.model_description();
         let inst = imp.instantiate_cs(&self.name, false, false).map_err(|e| {
-            format!("fmi2Instantiate of {} failed: {e}{}", self.name, super::log::last_message(&self.name))
+            let e = format!("{e}{}", super::log::last_message(&self.name));
+            format!("fmi2Instantiate of {} failed: {e}{}", self.name, host_hint(&e))
         })?;
         self.instance = Some(inst);
         self.initialized = false;
@@ -127,6 +130,19 @@ impl Component {
 
     fn inst(&mut self) -> &mut InstanceCS {
         self.instance.as_mut().expect("instantiated")
+    }
+}
+
+/// What to do about a model binary that needs symbols its host does not have: a pythonfmu
+/// model embeds the Python of the process that loads it, so the process must hold libpython.
+pub fn host_hint(error: &str) -> &'static str {
+    if error.contains("undefined symbol: _Py") || error.contains("undefined symbol: Py") {
+        "; the model needs libpython in the host process (a pythonfmu model): give --preload with \
+         the libpython of the interpreter it was built for (e.g. --preload \
+         /usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0) and PYTHONHOME/PYTHONPATH of that \
+         environment (docs/rust-master.md)"
+    } else {
+        ""
     }
 }
 
