@@ -17,14 +17,20 @@ pub enum CommandError {
     /// Work was done but not all of it succeeded (exit status 1).
     #[error("{0}")]
     Failed(String),
+    /// A coupled run that failed: an FMU's call, with its own message (exit status 1).
+    #[error(transparent)]
+    Run(#[from] crate::system::RunError),
+    /// A study refused before any run (exit status 2).
+    #[error(transparent)]
+    Study(#[from] crate::study::StudyError),
 }
 
 impl CommandError {
     /// The exit status of the rule above.
     pub fn exit_status(&self) -> u8 {
         match self {
-            CommandError::Refused(_) => 2,
-            CommandError::Failed(_) => 1,
+            CommandError::Refused(_) | CommandError::Study(_) => 2,
+            CommandError::Failed(_) | CommandError::Run(_) => 1,
         }
     }
 }

@@ -41,6 +41,11 @@ pub fn last_message(instance: &str) -> String {
     LAST.with(|l| l.borrow().get(instance).map(|m| format!(": {m}")).unwrap_or_default())
 }
 
+/// The last warning or error of `instance` on this thread, if any.
+pub fn last(instance: &str) -> Option<String> {
+    LAST.with(|l| l.borrow().get(instance).cloned())
+}
+
 /// Forgets the messages of `instance` on this thread.
 pub fn clear(instance: &str) {
     LAST.with(|l| {

@@ -59,14 +59,16 @@ pub struct RunArgs {
 }
 
 /// Seconds from "10", "10 s", "500 ms".
-pub fn seconds(flag: &str, text: &str) -> Result<f64, String> {
-    let q = units::parse(text).map_err(|e| format!("{flag} {e}"))?;
+pub fn seconds(flag: &str, text: &str) -> Result<f64, crate::study::StudyProblem> {
+    let wrong = |reason: String| crate::study::StudyProblem::Seconds { option: flag.into(), reason };
+    let q = units::parse(text).map_err(|e| wrong(e.to_string()))?;
     if q.relative {
-        return Err(format!("{flag} {text:?}: cannot be a factor"));
+        return Err(wrong(format!("{text:?}: cannot be a factor")));
     }
-    let x = units::si_value(&q, Some(units::unit("s")?), None).map_err(|e| format!("{flag} {text:?}: {e}"))?;
+    let s = units::unit("s").map_err(|e| wrong(e.to_string()))?;
+    let x = units::si_value(&q, Some(s), None).map_err(|e| wrong(format!("{text:?}: {e}")))?;
     if !(x.is_finite()) {
-        return Err(format!("{flag} {text:?}: not a finite number"));
+        return Err(wrong(format!("{text:?}: not a finite number")));
     }
     Ok(x)
 }
@@ -106,9 +108,9 @@ pub fn run(args: &RunArgs) -> Result<(), CommandError> {
     let order: Vec<&str> = p.system.order.iter().map(|&i| p.system.components[i].name.as_str()).collect();
     let order = order.join(" -> ");
     let t0 = std::time::Instant::now();
-    p.system.initialize(&p.start, p.start_time).map_err(Failed)?;
+    p.system.initialize(&p.start, p.start_time)?;
     let t1 = std::time::Instant::now();
-    let tr = p.system.run(stop, step, false).map_err(Failed)?;
+    let tr = p.system.run(stop, step, false)?;
     let t2 = std::time::Instant::now();
     p.system.terminate();
     println!(

@@ -162,7 +162,7 @@ impl SystemSpec {
     pub fn run(&self) -> Result<crate::system::Trajectory, String> {
         let mut sys = self.system()?;
         sys.initialize(&self.starts, self.start_time)?;
-        sys.run(self.stop_time, self.step_size, false)
+        Ok(sys.run(self.stop_time, self.step_size, false)?)
     }
 
     /// The component, the model's variable and the conversion to the name's unit behind

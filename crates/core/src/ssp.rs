@@ -110,13 +110,127 @@ pub struct Archive {
     pub variants: Vec<String>,
 }
 
+/// A problem of an SSP archive, an `.ssd` or an `.ssv`, naming the file, element, component,
+/// parameter or connection at fault.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SspError {
+    /// The file cannot be extracted as a zip archive.
+    #[error("{reason} (not an SSP?)")]
+    NotAnArchive {
+        /// The archive.
+        path: PathBuf,
+        /// The extraction's message.
+        reason: String,
+    },
+    /// A file that cannot be read or is not XML.
+    #[error("{}: {reason}", file.display())]
+    File {
+        /// The file.
+        file: PathBuf,
+        /// The reader's or the XML parser's message.
+        reason: String,
+    },
+    /// A problem inside one file.
+    #[error("{}: {source}", file.display())]
+    In {
+        /// The file.
+        file: PathBuf,
+        /// The problem.
+        source: Box<SspError>,
+    },
+    /// A variant the archive does not have.
+    #[error("no variant '{variant}' in the SSP (its .ssd files: {})", files.join(", "))]
+    NoVariant {
+        /// The variant asked for.
+        variant: String,
+        /// The archive's .ssd files, without the extension.
+        files: Vec<String>,
+    },
+    /// An .ssd that does not parse as XML.
+    #[error("{0}")]
+    Xml(String),
+    /// The root is not an SSP 1.0 `ssd:SystemStructureDescription`.
+    #[error("not an SSP 1.0 SystemStructureDescription")]
+    NotAnSsd,
+    /// An .ssv whose root is not `ssv:ParameterSet`.
+    #[error("not an ssv:ParameterSet")]
+    NotAParameterSet,
+    /// An element the reader needs is not there.
+    #[error("{0}")]
+    Missing(&'static str),
+    /// A numeric attribute that is not a number.
+    #[error("{element}: {attribute}={text:?} is not a number")]
+    NotANumber {
+        /// The element.
+        element: String,
+        /// The attribute.
+        attribute: String,
+        /// Its text.
+        text: String,
+    },
+    /// An `ssc:Unit` that is not a unit.
+    #[error("{0}")]
+    Unit(String),
+    /// A parameter without a value or with a value of the wrong form.
+    #[error("parameter {parameter}: {reason}")]
+    Parameter {
+        /// The parameter.
+        parameter: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// An element that is not an FMU component.
+    #[error("element {element:?}: ssd:{tag} is not supported (only FMU components)")]
+    Element {
+        /// Its name.
+        element: String,
+        /// Its tag.
+        tag: String,
+    },
+    /// A component the reader does not take (its type, source, connectors, bindings).
+    #[error("component {component}: {reason}")]
+    Component {
+        /// The component.
+        component: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A problem of a component's parameter set.
+    #[error("component {component}: {source}")]
+    InComponent {
+        /// The component.
+        component: String,
+        /// The problem.
+        source: Box<SspError>,
+    },
+    /// A connection without one of its four attributes.
+    #[error("a connection without {0}")]
+    ConnectionWithout(&'static str),
+    /// A connection transformation other than linear.
+    #[error("connection {connection}: ssc:{tag} is not supported")]
+    Transformation {
+        /// The connection.
+        connection: String,
+        /// The transformation's tag.
+        tag: String,
+    },
+}
+
+impl From<SspError> for String {
+    fn from(e: SspError) -> String {
+        e.to_string()
+    }
+}
+
 impl Archive {
     /// Opens `path`, extracted into the cache unless a run did so before.
-    pub fn open(path: &Path) -> Result<Self, String> {
-        let dir = super::cache::extracted(path).map_err(|e| format!("{e} (not an SSP?)"))?;
+    pub fn open(path: &Path) -> Result<Self, SspError> {
+        let dir =
+            super::cache::extracted(path).map_err(|reason| SspError::NotAnArchive { path: path.into(), reason })?;
         let mut variants = Vec::new();
-        for entry in std::fs::read_dir(&dir).map_err(|e| format!("{}: {e}", dir.display()))? {
-            let name = entry.map_err(|e| e.to_string())?.file_name().to_string_lossy().into_owned();
+        let unreadable = |e: std::io::Error| SspError::File { file: dir.clone(), reason: e.to_string() };
+        for entry in std::fs::read_dir(&dir).map_err(unreadable)? {
+            let name = entry.map_err(unreadable)?.file_name().to_string_lossy().into_owned();
             if name.ends_with(".ssd") {
                 variants.push(name);
             }
@@ -127,16 +241,16 @@ impl Archive {
 
     /// The .ssd of `variant`: None: SystemStructure.ssd; "Case4": Case4.ssd, or the .ssd whose
     /// system description is named "Case4" or ends in "_Case4".
-    pub fn read(&self, variant: Option<&str>) -> Result<SystemStructure, String> {
+    pub fn read(&self, variant: Option<&str>) -> Result<SystemStructure, SspError> {
         let file = match variant {
             None => "SystemStructure.ssd".to_string(),
             Some(v) => self.find_variant(v)?,
         };
         let text = self.text(&file)?;
-        parse_ssd(&text, &self.dir).map_err(|e| format!("{file}: {e}"))
+        parse_ssd(&text, &self.dir).map_err(|e| SspError::In { file: file.into(), source: Box::new(e) })
     }
 
-    fn find_variant(&self, v: &str) -> Result<String, String> {
+    fn find_variant(&self, v: &str) -> Result<String, SspError> {
         let file = if v.ends_with(".ssd") { v.to_string() } else { format!("{v}.ssd") };
         if self.variants.contains(&file) {
             return Ok(file);
@@ -150,25 +264,27 @@ impl Archive {
                 }
             }
         }
-        let names: Vec<&str> = self.variants.iter().map(|f| f.trim_end_matches(".ssd")).collect();
-        Err(format!("no variant '{v}' in the SSP (its .ssd files: {})", names.join(", ")))
+        let files = self.variants.iter().map(|f| f.trim_end_matches(".ssd").to_string()).collect();
+        Err(SspError::NoVariant { variant: v.into(), files })
     }
 
-    fn text(&self, file: &str) -> Result<String, String> {
+    fn text(&self, file: &str) -> Result<String, SspError> {
         let mut s = String::new();
         std::fs::File::open(self.dir.join(file))
             .and_then(|mut f| f.read_to_string(&mut s))
-            .map_err(|e| format!("{file}: {e}"))?;
+            .map_err(|e| SspError::File { file: file.into(), reason: e.to_string() })?;
         Ok(s)
     }
 }
 
-fn num(n: roxmltree::Node, name: &str) -> Result<Option<f64>, String> {
+fn num(n: roxmltree::Node, name: &str) -> Result<Option<f64>, SspError> {
     match n.attribute(name) {
         None => Ok(None),
-        Some(s) => {
-            s.trim().parse().map(Some).map_err(|_| format!("{}: {name}={s:?} is not a number", n.tag_name().name()))
-        }
+        Some(s) => s.trim().parse().map(Some).map_err(|_| SspError::NotANumber {
+            element: n.tag_name().name().into(),
+            attribute: name.into(),
+            text: s.into(),
+        }),
     }
 }
 
@@ -184,20 +300,21 @@ fn kid<'a, 'i>(n: roxmltree::Node<'a, 'i>, ns: &'a str, tag: &'a str) -> Option<
     kids(n, ns, tag).next()
 }
 
-fn parse_unit(u: roxmltree::Node) -> Result<Unit, String> {
-    let name = u.attribute("name").ok_or("an ssc:Unit without a name")?.to_string();
-    super::units::unit_from_xml(name, kid(u, SSC, "BaseUnit"))
+fn parse_unit(u: roxmltree::Node) -> Result<Unit, SspError> {
+    let name = u.attribute("name").ok_or(SspError::Missing("an ssc:Unit without a name"))?.to_string();
+    super::units::unit_from_xml(name, kid(u, SSC, "BaseUnit")).map_err(SspError::Unit)
 }
 
 /// The parameters of an `ssv:ParameterSet` element, in order.
-pub fn parameter_set(set: roxmltree::Node) -> Result<Vec<(String, ParamValue)>, String> {
+pub fn parameter_set(set: roxmltree::Node) -> Result<Vec<(String, ParamValue)>, SspError> {
     let mut out = Vec::new();
     let Some(params) = kid(set, SSV, "Parameters") else { return Ok(out) };
     for p in kids(params, SSV, "Parameter") {
-        let name = p.attribute("name").ok_or("an ssv:Parameter without a name")?.to_string();
-        let el = p.children().find(|c| c.is_element()).ok_or_else(|| format!("parameter {name}: no value"))?;
-        let text = el.attribute("value").ok_or_else(|| format!("parameter {name}: no value attribute"))?;
-        let bad = || format!("parameter {name}: {text:?} is not a valid {}", el.tag_name().name());
+        let name = p.attribute("name").ok_or(SspError::Missing("an ssv:Parameter without a name"))?.to_string();
+        let wrong = |reason: String| SspError::Parameter { parameter: name.clone(), reason };
+        let el = p.children().find(|c| c.is_element()).ok_or_else(|| wrong("no value".into()))?;
+        let text = el.attribute("value").ok_or_else(|| wrong("no value attribute".into()))?;
+        let bad = || wrong(format!("{text:?} is not a valid {}", el.tag_name().name()));
         let v = match el.tag_name().name() {
             "Real" => {
                 ParamValue::Real(text.trim().parse().map_err(|_| bad())?, el.attribute("unit").map(str::to_string))
@@ -209,7 +326,7 @@ pub fn parameter_set(set: roxmltree::Node) -> Result<Vec<(String, ParamValue)>, 
                 _ => return Err(bad()),
             }),
             "String" => ParamValue::String(text.to_string()),
-            t => return Err(format!("parameter {name}: unsupported type ssv:{t}")),
+            t => return Err(wrong(format!("unsupported type ssv:{t}"))),
         };
         out.push((name, v));
     }
@@ -217,24 +334,26 @@ pub fn parameter_set(set: roxmltree::Node) -> Result<Vec<(String, ParamValue)>, 
 }
 
 /// Reads an `.ssv` file.
-pub fn read_ssv(path: &Path) -> Result<Vec<(String, ParamValue)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let doc = roxmltree::Document::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn read_ssv(path: &Path) -> Result<Vec<(String, ParamValue)>, SspError> {
+    let file = |reason: String| SspError::File { file: path.into(), reason };
+    let within = |e: SspError| SspError::In { file: path.into(), source: Box::new(e) };
+    let text = std::fs::read_to_string(path).map_err(|e| file(e.to_string()))?;
+    let doc = roxmltree::Document::parse(&text).map_err(|e| file(e.to_string()))?;
     let root = doc.root_element();
     if root.tag_name().name() != "ParameterSet" {
-        return Err(format!("{}: not an ssv:ParameterSet", path.display()));
+        return Err(within(SspError::NotAParameterSet));
     }
-    parameter_set(root).map_err(|e| format!("{}: {e}", path.display()))
+    parameter_set(root).map_err(within)
 }
 
 /// Parses an .ssd; `base` is the folder its relative `source`s resolve against.
-pub fn parse_ssd(text: &str, base: &Path) -> Result<SystemStructure, String> {
-    let doc = roxmltree::Document::parse(text).map_err(|e| e.to_string())?;
+pub fn parse_ssd(text: &str, base: &Path) -> Result<SystemStructure, SspError> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| SspError::Xml(e.to_string()))?;
     let root = doc.root_element();
     if root.tag_name().name() != "SystemStructureDescription" || root.tag_name().namespace() != Some(SSD) {
-        return Err("not an SSP 1.0 SystemStructureDescription".into());
+        return Err(SspError::NotAnSsd);
     }
-    let system = kid(root, SSD, "System").ok_or("no ssd:System")?;
+    let system = kid(root, SSD, "System").ok_or(SspError::Missing("no ssd:System"))?;
     let mut out =
         SystemStructure { name: root.attribute("name").unwrap_or_default().to_string(), ..Default::default() };
     if let Some(units) = kid(root, SSD, "Units") {
@@ -248,13 +367,14 @@ pub fn parse_ssd(text: &str, base: &Path) -> Result<SystemStructure, String> {
             let tag = el.tag_name().name();
             let name = el.attribute("name").unwrap_or_default().to_string();
             if tag != "Component" {
-                return Err(format!("element {name:?}: ssd:{tag} is not supported (only FMU components)"));
+                return Err(SspError::Element { element: name, tag: tag.into() });
             }
+            let wrong = |reason: String| SspError::Component { component: name.clone(), reason };
             let ty = el.attribute("type").unwrap_or("application/x-fmu-sharedlibrary");
             if ty != "application/x-fmu-sharedlibrary" {
-                return Err(format!("component {name}: type {ty} is not supported (only FMUs)"));
+                return Err(wrong(format!("type {ty} is not supported (only FMUs)")));
             }
-            let source = el.attribute("source").ok_or_else(|| format!("component {name}: no source"))?;
+            let source = el.attribute("source").ok_or_else(|| wrong("no source".into()))?;
             let mut comp = Component {
                 name: name.clone(),
                 fmu: base.join(source),
@@ -270,7 +390,7 @@ pub fn parse_ssd(text: &str, base: &Path) -> Result<SystemStructure, String> {
                     comp.connectors.push(Connector {
                         name: c
                             .attribute("name")
-                            .ok_or_else(|| format!("component {name}: a connector without a name"))?
+                            .ok_or_else(|| wrong("a connector without a name".into()))?
                             .to_string(),
                         kind: c.attribute("kind").unwrap_or_default().to_string(),
                         unit: unit.map(str::to_string),
@@ -280,19 +400,20 @@ pub fn parse_ssd(text: &str, base: &Path) -> Result<SystemStructure, String> {
             if let Some(bs) = kid(el, SSD, "ParameterBindings") {
                 for b in kids(bs, SSD, "ParameterBinding") {
                     if kid(b, SSD, "ParameterMapping").is_some() {
-                        return Err(format!("component {name}: ssd:ParameterMapping is not supported"));
+                        return Err(wrong("ssd:ParameterMapping is not supported".into()));
                     }
                     let set = if let Some(src) = b.attribute("source") {
                         if let Some(t) = b.attribute("type") {
                             if t != "application/x-ssp-parameter-set" {
-                                return Err(format!("component {name}: parameter binding type {t} is not supported"));
+                                return Err(wrong(format!("parameter binding type {t} is not supported")));
                             }
                         }
                         read_ssv(&base.join(src))?
                     } else if let Some(set) = kid(b, SSD, "ParameterValues").and_then(|v| kid(v, SSV, "ParameterSet")) {
-                        parameter_set(set).map_err(|e| format!("component {name}: {e}"))?
+                        parameter_set(set)
+                            .map_err(|e| SspError::InComponent { component: name.clone(), source: Box::new(e) })?
                     } else {
-                        return Err(format!("component {name}: a parameter binding without a source or values"));
+                        return Err(wrong("a parameter binding without a source or values".into()));
                     };
                     let prefix = b.attribute("prefix").unwrap_or("");
                     for (pname, v) in set {
@@ -307,7 +428,7 @@ pub fn parse_ssd(text: &str, base: &Path) -> Result<SystemStructure, String> {
     }
     if let Some(cs) = kid(system, SSD, "Connections") {
         for c in kids(cs, SSD, "Connection") {
-            let get = |a: &str| c.attribute(a).map(str::to_string).ok_or_else(|| format!("a connection without {a}"));
+            let get = |a: &'static str| c.attribute(a).map(str::to_string).ok_or(SspError::ConnectionWithout(a));
             let mut conn = Connection {
                 start_element: get("startElement")?,
                 start_connector: get("startConnector")?,
@@ -324,7 +445,7 @@ pub fn parse_ssd(text: &str, base: &Path) -> Result<SystemStructure, String> {
                         })
                     }
                     (_, "Annotations") => {}
-                    (_, other) => return Err(format!("connection {}: ssc:{other} is not supported", conn.label())),
+                    (_, other) => return Err(SspError::Transformation { connection: conn.label(), tag: other.into() }),
                 }
             }
             out.connections.push(conn);
@@ -345,4 +466,38 @@ pub fn parse_ssd(text: &str, base: &Path) -> Result<SystemStructure, String> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str = r#"<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+        xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" version="1.0" name="s">"#;
+
+    #[test]
+    fn problems_are_typed_and_name_what_is_at_fault() {
+        let base = Path::new(".");
+        assert_eq!(parse_ssd("<a/>", base).err(), Some(SspError::NotAnSsd));
+        assert!(matches!(parse_ssd("<a", base), Err(SspError::Xml(_))));
+        let no_system = format!("{HEAD}</ssd:SystemStructureDescription>");
+        assert_eq!(parse_ssd(&no_system, base).err(), Some(SspError::Missing("no ssd:System")));
+        let signal = format!(
+            "{HEAD}<ssd:System name=\"s\"><ssd:Elements><ssd:SignalDictionary name=\"d\"/></ssd:Elements></ssd:System></ssd:SystemStructureDescription>"
+        );
+        assert_eq!(
+            parse_ssd(&signal, base).err(),
+            Some(SspError::Element { element: "d".into(), tag: "SignalDictionary".into() })
+        );
+        let table = format!(
+            "{HEAD}<ssd:System name=\"s\"><ssd:Connections><ssd:Connection startElement=\"a\" startConnector=\"x\" \
+             endElement=\"b\" endConnector=\"y\"><ssc:MapTransformation/></ssd:Connection></ssd:Connections></ssd:System>\
+             </ssd:SystemStructureDescription>"
+        );
+        let e = parse_ssd(&table, base).expect_err("a map transformation");
+        assert_eq!(e, SspError::Transformation { connection: "a.x -> b.y".into(), tag: "MapTransformation".into() });
+        assert_eq!(e.to_string(), "connection a.x -> b.y: ssc:MapTransformation is not supported");
+        let missing = Path::new("/nonexistent/x.ssv");
+        assert!(matches!(read_ssv(missing), Err(SspError::File { file, .. }) if file == missing));
+    }
 }

@@ -135,33 +135,304 @@ impl Default for Study {
     }
 }
 
-/// Every problem of a study, each naming the axis and the value.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StudyError(pub Vec<String>);
+/// One problem of a study, naming the place (the axis, the key, the option) and the value at
+/// fault. Its text is the line a person reads.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum StudyProblem {
+    /// The study file cannot be read or is not TOML.
+    #[error("{}: {reason}", path.display())]
+    File {
+        /// The study file.
+        path: PathBuf,
+        /// The reader's or the parser's message.
+        reason: String,
+    },
+    /// A table the study file does not have.
+    #[error("unknown table [{table}] (known: {known})")]
+    UnknownTable {
+        /// The table.
+        table: String,
+        /// The known tables, comma-separated.
+        known: String,
+    },
+    /// A key a table does not have.
+    #[error("[{table}]: unknown key '{key}'{known}")]
+    UnknownKey {
+        /// The table.
+        table: &'static str,
+        /// The key.
+        key: String,
+        /// " (known: ...)", or "".
+        known: String,
+    },
+    /// An `[[axis]]` without `name`.
+    #[error("[[axis]] #{number}: no name")]
+    AxisWithoutName {
+        /// Its position in the file, from 1.
+        number: usize,
+    },
+    /// An axis given wrongly (its keys, values, range, or twice).
+    #[error("axis {axis}: {reason}")]
+    Axis {
+        /// The axis, `<instance>.<variable>`.
+        axis: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A setting of the study file with a wrong value.
+    #[error("{setting}: {reason}")]
+    Setting {
+        /// `[table] key`.
+        setting: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A setting's value in the wrong unit or with an unknown one.
+    #[error("{setting}: {source}")]
+    SettingUnit {
+        /// `[table] key`.
+        setting: String,
+        /// The unit problem.
+        source: units::UnitError,
+    },
+    /// A command-line item of the inline form that does not parse.
+    #[error("{option} '{item}': {reason}")]
+    Argument {
+        /// `--set` or `--sample`.
+        option: &'static str,
+        /// The item as given.
+        item: String,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// A case the core does not know.
+    #[error("case '{case}': unknown; known: {known}")]
+    UnknownCase {
+        /// The case asked for.
+        case: String,
+        /// The known cases, comma-separated.
+        known: String,
+    },
+    /// A name that is not `<plant|controller>.<variable>`.
+    #[error("{place}: '{name}' is not '<plant|controller>.<variable>'")]
+    NotAName {
+        /// Where it was given ("set x", "axis x (value 2)", ...).
+        place: String,
+        /// The name.
+        name: String,
+    },
+    /// A variable the FMU does not have.
+    #[error("{place}: {model} has no variable '{variable}'{hint}")]
+    NoVariable {
+        /// Where it was given.
+        place: String,
+        /// The FMU's model name.
+        model: String,
+        /// The variable asked for.
+        variable: String,
+        /// " (did you mean ...?)", a mapping's renaming, or "".
+        hint: String,
+    },
+    /// A variable that cannot be set (not a parameter or input, or constant).
+    #[error("{place}: {name} is {variability} {causality}; only parameters and inputs can be set")]
+    NotSettable {
+        /// Where it was given.
+        place: String,
+        /// `<instance>.<variable>`.
+        name: String,
+        /// Its variability.
+        variability: String,
+        /// Its causality.
+        causality: String,
+    },
+    /// An input that a connection sets.
+    #[error("{place}: {name} is connected to {driver}, which sets it")]
+    Connected {
+        /// Where it was given.
+        place: String,
+        /// `<instance>.<variable>`.
+        name: String,
+        /// The output connected to it.
+        driver: String,
+    },
+    /// A variable of a type that cannot be set.
+    #[error("{place}: {name} is {ty}; only Real, Integer and Boolean can be set")]
+    Type {
+        /// Where it was given.
+        place: String,
+        /// `<instance>.<variable>`.
+        name: String,
+        /// Its type.
+        ty: &'static str,
+    },
+    /// A value that does not fit its variable (a Boolean, an Integer, not finite).
+    #[error("{place}: {value}: {reason}")]
+    Value {
+        /// Where it was given.
+        place: String,
+        /// The value as typed (Python's repr).
+        value: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A value in a unit that does not fit, or an unknown unit.
+    #[error("{place}: {value}: {source}")]
+    Unit {
+        /// Where it was given.
+        place: String,
+        /// The value as typed (Python's repr).
+        value: String,
+        /// The unit problem.
+        source: units::UnitError,
+    },
+    /// A value outside the FMU's min or max.
+    #[error("{place}: {value} is {shown}{unit}, {side} the FMU's {bound} {}{unit}", py_float(*limit))]
+    Bound {
+        /// Where it was given.
+        place: String,
+        /// The value as typed (Python's repr).
+        value: String,
+        /// The value in the FMU's unit.
+        shown: String,
+        /// " <unit>", or "".
+        unit: String,
+        /// "below" or "above".
+        side: &'static str,
+        /// "min" or "max".
+        bound: &'static str,
+        /// The bound, in the FMU's unit.
+        limit: f64,
+    },
+    /// A stop time or communication step that is not a positive number.
+    #[error("{what} {} s: must be positive", py_float(*seconds))]
+    NotPositive {
+        /// "stop time" or "communication step".
+        what: &'static str,
+        /// The value, s.
+        seconds: f64,
+    },
+    /// A stop time that is not a whole number of communication steps.
+    #[error("stop time {} s is not a whole number of steps of {} s", py_float(*stop), py_float(*step))]
+    NotWholeSteps {
+        /// Stop time, s.
+        stop: f64,
+        /// Communication step, s.
+        step: f64,
+    },
+    /// A name to record that is not a variable.
+    #[error("record: '{name}'{reason}")]
+    Record {
+        /// The name.
+        name: String,
+        /// ": no such variable", or " is not '<plant|controller>.<variable>'".
+        reason: &'static str,
+    },
+    /// An `.ssv` file for an instance that is not plant or controller.
+    #[error("ssv: unknown instance '{instance}' (plant or controller)")]
+    SsvInstance {
+        /// The instance given.
+        instance: String,
+    },
+    /// An `.ssv` file that cannot be read.
+    #[error("ssv {instance} = {}: {source}", path.display())]
+    Ssv {
+        /// The instance.
+        instance: String,
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: super::ssp::SspError,
+    },
+    /// An explicit point given wrongly.
+    #[error("point {point}: {reason}")]
+    Point {
+        /// The point (its name, or its values).
+        point: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Sampling settings that do not fit together.
+    #[error("{0}")]
+    Sampling(&'static str),
+    /// A sampling method other than "lhs" and "mc".
+    #[error("sampling method '{method}': use 'lhs' or 'mc'")]
+    Method {
+        /// The method given.
+        method: String,
+    },
+    /// A time option (`--stop`, `--step`) that is not a time.
+    #[error("{option} {reason}")]
+    Seconds {
+        /// The option.
+        option: String,
+        /// The value and what is wrong with it.
+        reason: String,
+    },
+    /// A study whose plan has no run.
+    #[error("the study has no runs")]
+    NoRuns,
+}
 
-impl std::fmt::Display for StudyError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.0.join("\n"))
+impl From<StudyProblem> for String {
+    fn from(p: StudyProblem) -> String {
+        p.to_string()
     }
 }
 
-fn time_value(v: &Raw, what: &str) -> Result<f64, String> {
+/// Every problem of a study, found before any run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StudyError {
+    /// The problems, in the order they were found.
+    pub problems: Vec<StudyProblem>,
+}
+
+impl StudyError {
+    /// A study error of one problem.
+    pub fn one(p: StudyProblem) -> Self {
+        StudyError { problems: vec![p] }
+    }
+    /// Each problem's text.
+    pub fn messages(&self) -> Vec<String> {
+        self.problems.iter().map(|p| p.to_string()).collect()
+    }
+}
+
+impl std::error::Error for StudyError {}
+
+impl std::fmt::Display for StudyError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.messages().join("\n"))
+    }
+}
+
+/// A number in seconds (a bare number, or a quantity with a time unit).
+fn time_value(v: &Raw, setting: &str) -> Result<f64, StudyProblem> {
+    let unit = |source| StudyProblem::SettingUnit { setting: setting.into(), source };
     let q = match v {
         Raw::Int(i) => units::Quantity { number: *i as f64, unit: None, relative: false },
         Raw::Float(x) => units::Quantity { number: *x, unit: None, relative: false },
-        Raw::Str(s) => units::parse(s)?,
-        Raw::Bool(_) => return Err(format!("{} is not a number", v.repr())),
+        Raw::Str(s) => units::parse(s).map_err(unit)?,
+        Raw::Bool(_) => {
+            return Err(StudyProblem::Setting {
+                setting: setting.into(),
+                reason: format!("{} is not a number", v.repr()),
+            })
+        }
     };
     if q.relative {
-        return Err(format!("{what}: {} cannot be a factor", v.repr()));
+        return Err(StudyProblem::Setting {
+            setting: setting.into(),
+            reason: format!("{} cannot be a factor", v.repr()),
+        });
     }
-    Ok(units::si_value(&q, Some(units::unit("s")?), None)?)
+    units::si_value(&q, Some(units::unit("s").map_err(unit)?), None).map_err(unit)
 }
 
 /// A study from a TOML file (docs/studies.md, "The study file").
 pub fn load_study(path: &Path) -> Result<Study, StudyError> {
-    let text = std::fs::read_to_string(path).map_err(|e| StudyError(vec![format!("{}: {e}", path.display())]))?;
-    let data: toml::Table = text.parse().map_err(|e| StudyError(vec![format!("{}: {e}", path.display())]))?;
+    let file = |reason: String| StudyError::one(StudyProblem::File { path: path.into(), reason });
+    let text = std::fs::read_to_string(path).map_err(|e| file(e.to_string()))?;
+    let data: toml::Table = text.parse().map_err(|e: toml::de::Error| file(e.to_string()))?;
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("study");
     study_from_toml(&data, path.parent().unwrap_or(Path::new(".")), stem)
 }
@@ -174,7 +445,7 @@ pub fn study_from_toml(data: &toml::Table, base: &Path, name: &str) -> Result<St
         if !known.contains(&key.as_str()) {
             let mut k = known.to_vec();
             k.sort();
-            problems.push(format!("unknown table [{key}] (known: {})", k.join(", ")));
+            problems.push(StudyProblem::UnknownTable { table: key.clone(), known: k.join(", ") });
         }
     }
     let empty = toml::Table::new();
@@ -182,20 +453,21 @@ pub fn study_from_toml(data: &toml::Table, base: &Path, name: &str) -> Result<St
     let s = table("study");
     for key in s.keys() {
         if !["name", "case", "stop_time", "step_size", "record"].contains(&key.as_str()) {
-            problems.push(format!("[study]: unknown key '{key}'"));
+            problems.push(StudyProblem::UnknownKey { table: "study", key: key.clone(), known: String::new() });
         }
     }
     let mut axes = Vec::new();
     for (i, a) in data.get("axis").and_then(|v| v.as_array()).map(|v| v.as_slice()).unwrap_or(&[]).iter().enumerate() {
         let Some(a) = a.as_table() else { continue };
         let Some(aname) = a.get("name").and_then(|v| v.as_str()) else {
-            problems.push(format!("[[axis]] #{}: no name", i + 1));
+            problems.push(StudyProblem::AxisWithoutName { number: i + 1 });
             continue;
         };
         let extra: Vec<&str> =
             a.keys().map(|k| k.as_str()).filter(|k| !["name", "values", "range"].contains(k)).collect();
+        let axis = |reason: String| StudyProblem::Axis { axis: aname.into(), reason };
         if !extra.is_empty() {
-            problems.push(format!("axis {aname}: unknown key(s) {}", extra.join(", ")));
+            problems.push(axis(format!("unknown key(s) {}", extra.join(", "))));
         }
         match (a.get("values"), a.get("range")) {
             (Some(v), None) => match v.as_array() {
@@ -203,10 +475,10 @@ pub fn study_from_toml(data: &toml::Table, base: &Path, name: &str) -> Result<St
                     let values: Option<Vec<Raw>> = vs.iter().map(Raw::from_toml).collect();
                     match values {
                         Some(values) => axes.push(Axis { name: aname.into(), values, range: None }),
-                        None => problems.push(format!("axis {aname}: values must be numbers, strings or booleans")),
+                        None => problems.push(axis("values must be numbers, strings or booleans".into())),
                     }
                 }
-                _ => problems.push(format!("axis {aname}: values must be a non-empty list")),
+                _ => problems.push(axis("values must be a non-empty list".into())),
             },
             (None, Some(r)) => match r
                 .as_array()
@@ -214,64 +486,73 @@ pub fn study_from_toml(data: &toml::Table, base: &Path, name: &str) -> Result<St
                 .and_then(|r| Some((Raw::from_toml(&r[0])?, Raw::from_toml(&r[1])?)))
             {
                 Some(range) => axes.push(Axis { name: aname.into(), values: Vec::new(), range: Some(range) }),
-                None => problems.push(format!("axis {aname}: range must be [low, high]")),
+                None => problems.push(axis("range must be [low, high]".into())),
             },
-            _ => problems.push(format!("axis {aname}: give either values = [...] or range = [low, high]")),
+            _ => problems.push(axis("give either values = [...] or range = [low, high]".into())),
         }
     }
     let sampling = table("sampling");
     for key in sampling.keys() {
         if !["method", "samples", "seed"].contains(&key.as_str()) {
-            problems.push(format!("[sampling]: unknown key '{key}'"));
+            problems.push(StudyProblem::UnknownKey { table: "sampling", key: key.clone(), known: String::new() });
         }
     }
     let fmus = table("fmus");
     for key in fmus.keys() {
         if !["plant", "controller", "plant_map", "assume_no_feedthrough"].contains(&key.as_str()) {
-            problems.push(format!(
-                "[fmus]: unknown key '{key}' (known: plant, controller, plant_map, assume_no_feedthrough)"
-            ));
+            problems.push(StudyProblem::UnknownKey {
+                table: "fmus",
+                key: key.clone(),
+                known: " (known: plant, controller, plant_map, assume_no_feedthrough)".into(),
+            });
         }
     }
     let assume = match fmus.get("assume_no_feedthrough") {
         None => false,
         Some(toml::Value::Boolean(b)) => *b,
         Some(_) => {
-            problems.push("[fmus] assume_no_feedthrough: give true or false".into());
+            problems.push(StudyProblem::Setting {
+                setting: "[fmus] assume_no_feedthrough".into(),
+                reason: "give true or false".into(),
+            });
             false
         }
     };
     let metrics = table("metrics");
     let mut band = 0.3;
     if let Some(v) = metrics.get("settle_band") {
-        match Raw::from_toml(v).ok_or_else(|| "not a value".to_string()).and_then(|r| {
+        let setting = "[metrics] settle_band";
+        let unit = |source| StudyProblem::SettingUnit { setting: setting.into(), source };
+        let wrong = |reason: &str| StudyProblem::Setting { setting: setting.into(), reason: reason.into() };
+        match Raw::from_toml(v).ok_or_else(|| wrong("not a value")).and_then(|r| {
             let q = match &r {
                 Raw::Int(i) => units::Quantity { number: *i as f64, unit: None, relative: false },
                 Raw::Float(x) => units::Quantity { number: *x, unit: None, relative: false },
-                Raw::Str(s) => units::parse(s)?,
-                Raw::Bool(_) => return Err("not a number".into()),
+                Raw::Str(s) => units::parse(s).map_err(unit)?,
+                Raw::Bool(_) => return Err(wrong("not a number")),
             };
-            Ok(units::si_value(&q, Some(units::unit("N")?), None)?)
+            units::si_value(&q, Some(units::unit("N").map_err(unit)?), None).map_err(unit)
         }) {
             Ok(b) => band = b,
-            Err(e) => problems.push(format!("[metrics] settle_band: {e}")),
+            Err(e) => problems.push(e),
         }
     }
     let mut study = Study { name: name.into(), ..Default::default() };
     for key in ["stop_time", "step_size"] {
         if let Some(v) = s.get(key) {
+            let setting = format!("[study] {key}");
             match Raw::from_toml(v)
-                .ok_or_else(|| "not a value".to_string())
-                .and_then(|r| time_value(&r, &format!("[study] {key}")))
+                .ok_or_else(|| StudyProblem::Setting { setting: setting.clone(), reason: "not a value".into() })
+                .and_then(|r| time_value(&r, &setting))
             {
                 Ok(x) if key == "stop_time" => study.stop_time = x,
                 Ok(x) => study.step_size = x,
-                Err(e) => problems.push(format!("[study] {key}: {e}")),
+                Err(e) => problems.push(e),
             }
         }
     }
     if !problems.is_empty() {
-        return Err(StudyError(problems));
+        return Err(StudyError { problems });
     }
     let rel = |v: Option<&toml::Value>| -> Option<PathBuf> {
         let p = PathBuf::from(v?.as_str()?);
@@ -316,13 +597,17 @@ pub fn inline(sets: &[String], samples: &[String]) -> Result<(Values<Raw>, Vec<A
     let mut problems = Vec::new();
     for item in sets {
         let Some((name, text)) = item.split_once('=') else {
-            problems.push(format!("--set '{item}': expected NAME=VALUE[,VALUE...]"));
+            problems.push(StudyProblem::Argument {
+                option: "--set",
+                item: item.clone(),
+                reason: "expected NAME=VALUE[,VALUE...]",
+            });
             continue;
         };
         let values: Vec<Raw> =
             text.split(',').map(str::trim).filter(|s| !s.is_empty()).map(|s| Raw::Str(s.into())).collect();
         match values.len() {
-            0 => problems.push(format!("--set '{item}': no value")),
+            0 => problems.push(StudyProblem::Argument { option: "--set", item: item.clone(), reason: "no value" }),
             1 => fixed.push((name.trim().to_string(), values.into_iter().next().expect("one"))),
             _ => axes.push(Axis { name: name.trim().into(), values, range: None }),
         }
@@ -335,13 +620,17 @@ pub fn inline(sets: &[String], samples: &[String]) -> Result<(Values<Raw>, Vec<A
                 values: Vec::new(),
                 range: Some((Raw::Str(lo.trim().into()), Raw::Str(hi.trim().into()))),
             }),
-            None => problems.push(format!("--sample '{item}': expected NAME=LOW..HIGH")),
+            None => problems.push(StudyProblem::Argument {
+                option: "--sample",
+                item: item.clone(),
+                reason: "expected NAME=LOW..HIGH",
+            }),
         }
     }
     if problems.is_empty() {
         Ok((fixed, axes))
     } else {
-        Err(StudyError(problems))
+        Err(StudyError { problems })
     }
 }
 
@@ -434,7 +723,7 @@ fn valid_name(name: &str) -> bool {
 
 struct Resolver<'a> {
     infos: &'a Infos<'a>,
-    problems: Vec<String>,
+    problems: Vec<StudyProblem>,
     bad_names: BTreeSet<String>,
     case_si: BTreeMap<String, Val>,
 }
@@ -454,7 +743,7 @@ impl<'a> Resolver<'a> {
 
     fn variable_inner(&mut self, name: &str, where_: &str) -> Option<&'a Variable> {
         if !valid_name(name) {
-            self.problems.push(format!("{where_}: '{name}' is not '<plant|controller>.<variable>'"));
+            self.problems.push(StudyProblem::NotAName { place: where_.into(), name: name.into() });
             return None;
         }
         let (inst, var) = name.split_once('.').expect("valid");
@@ -467,23 +756,33 @@ impl<'a> Resolver<'a> {
                 (None, Some(close)) => format!(" (did you mean '{close}'?)"),
                 (None, None) => String::new(),
             };
-            self.problems.push(format!("{where_}: {} has no variable '{var}'{hint}", md.model_name));
+            self.problems.push(StudyProblem::NoVariable {
+                place: where_.into(),
+                model: md.model_name.clone(),
+                variable: var.into(),
+                hint,
+            });
             return None;
         };
         if !(v.causality == "parameter" || v.causality == "input") || v.variability == "constant" {
-            self.problems.push(format!(
-                "{where_}: {name} is {} {}; only parameters and inputs can be set",
-                v.variability, v.causality
-            ));
+            self.problems.push(StudyProblem::NotSettable {
+                place: where_.into(),
+                name: name.into(),
+                variability: v.variability.clone(),
+                causality: v.causality.clone(),
+            });
             return None;
         }
         if let Some((src, _)) = crate::system_data::data().connections.iter().find(|(_, d)| d == name) {
-            self.problems.push(format!("{where_}: {name} is connected to {src}, which sets it"));
+            self.problems.push(StudyProblem::Connected {
+                place: where_.into(),
+                name: name.into(),
+                driver: src.clone(),
+            });
             return None;
         }
         if !matches!(v.ty, VarType::Real | VarType::Integer | VarType::Boolean) {
-            self.problems
-                .push(format!("{where_}: {name} is {}; only Real, Integer and Boolean can be set", v.ty.name()));
+            self.problems.push(StudyProblem::Type { place: where_.into(), name: name.into(), ty: v.ty.name() });
             return None;
         }
         Some(v)
@@ -512,7 +811,8 @@ impl<'a> Resolver<'a> {
         let v = self.variable(name, where_)?;
         let (inst, _) = name.split_once('.').expect("valid");
         let md = self.infos.get(inst).expect("known");
-        let label = format!("{where_}: {}", text.repr());
+        let value = text.repr();
+        let wrong = |reason: String| StudyProblem::Value { place: where_.into(), value: value.clone(), reason };
         match v.ty {
             VarType::Boolean => match text {
                 Raw::Bool(b) => Some(Val::Bool(*b)),
@@ -520,7 +820,7 @@ impl<'a> Resolver<'a> {
                     Some(Val::Bool(s.trim().eq_ignore_ascii_case("true")))
                 }
                 _ => {
-                    self.problems.push(format!("{label}: {name} is Boolean; give true or false"));
+                    self.problems.push(wrong(format!("{name} is Boolean; give true or false")));
                     None
                 }
             },
@@ -531,58 +831,66 @@ impl<'a> Resolver<'a> {
                     _ => None,
                 };
                 let Some(i) = i else {
-                    self.problems.push(format!("{label}: {name} is Integer; give a whole number"));
+                    self.problems.push(wrong(format!("{name} is Integer; give a whole number")));
                     return None;
                 };
-                self.check_bounds(&label, v, &Val::Int(i), i as f64, "");
+                self.check_bounds(where_, &value, v, &Val::Int(i), i as f64, "");
                 Some(Val::Int(i))
             }
             _ => {
                 let declared = md.declared_unit(v);
-                let r = (|| -> Result<f64, String> {
+                let unit = |source| StudyProblem::Unit { place: where_.into(), value: value.clone(), source };
+                let r = (|| -> Result<f64, StudyProblem> {
                     let q = match text {
                         Raw::Int(i) => units::Quantity { number: *i as f64, unit: None, relative: false },
                         Raw::Float(x) => units::Quantity { number: *x, unit: None, relative: false },
-                        Raw::Str(s) => units::parse(s)?,
-                        Raw::Bool(b) => return Err(format!("{} is not a number", if *b { "True" } else { "False" })),
+                        Raw::Str(s) => units::parse(s).map_err(unit)?,
+                        Raw::Bool(b) => {
+                            return Err(wrong(format!("{} is not a number", if *b { "True" } else { "False" })))
+                        }
                     };
                     let base = if q.relative { self.base_si(name, fixed) } else { None };
-                    Ok(units::si_value(&q, declared.as_ref(), base)?)
+                    units::si_value(&q, declared.as_ref(), base).map_err(unit)
                 })();
                 let x = match r {
                     Ok(x) => x,
                     Err(e) => {
-                        self.problems.push(format!("{label}: {e}"));
+                        self.problems.push(e);
                         return None;
                     }
                 };
                 if !x.is_finite() {
-                    self.problems.push(format!("{label}: not a finite number"));
+                    self.problems.push(wrong("not a finite number".into()));
                     return None;
                 }
                 let xd = declared.as_ref().map(|u| u.from_si(x)).unwrap_or(x);
                 let unit = v.unit.as_deref().map(|u| format!(" {u}")).unwrap_or_default();
-                self.check_bounds(&label, v, &Val::Real(x), xd, &unit);
+                self.check_bounds(where_, &value, v, &Val::Real(x), xd, &unit);
                 Some(Val::Real(x))
             }
         }
     }
 
-    fn check_bounds(&mut self, label: &str, v: &Variable, si: &Val, declared: f64, unit: &str) {
+    fn check_bounds(&mut self, place: &str, value: &str, v: &Variable, si: &Val, declared: f64, unit: &str) {
         let shown = match si {
             Val::Real(x) => py_float(*x),
             Val::Int(i) => i.to_string(),
             Val::Bool(b) => b.to_string(),
         };
-        if let Some(min) = v.min {
-            if declared < min {
-                self.problems.push(format!("{label} is {shown}{unit}, below the FMU's min {}{unit}", py_float(min)));
-            }
+        let bound = |side, bound, limit| StudyProblem::Bound {
+            place: place.into(),
+            value: value.into(),
+            shown: shown.clone(),
+            unit: unit.into(),
+            side,
+            bound,
+            limit,
+        };
+        if let Some(min) = v.min.filter(|m| declared < *m) {
+            self.problems.push(bound("below", "min", min));
         }
-        if let Some(max) = v.max {
-            if declared > max {
-                self.problems.push(format!("{label} is {shown}{unit}, above the FMU's max {}{unit}", py_float(max)));
-            }
+        if let Some(max) = v.max.filter(|m| declared > *m) {
+            self.problems.push(bound("above", "max", max));
         }
     }
 }
@@ -601,7 +909,7 @@ pub struct Run {
 }
 
 /// The parameters of an `.ssv` file as raw values ("<value> <unit>" for a Real with a unit).
-fn ssv_values(path: &Path, instance: &str) -> Result<Vec<(String, Raw)>, String> {
+fn ssv_values(path: &Path, instance: &str) -> Result<Vec<(String, Raw)>, super::ssp::SspError> {
     use super::ssp::ParamValue;
     Ok(super::ssp::read_ssv(path)?
         .into_iter()
@@ -644,34 +952,32 @@ pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
     let mut r = Resolver { infos, problems: Vec::new(), bad_names: BTreeSet::new(), case_si: BTreeMap::new() };
     let Some(case) = crate::system_data::case(&study.case) else {
         let known = crate::system_data::case_names().join(", ");
-        return Err(StudyError(vec![format!("case '{}': unknown; known: {known}", study.case)]));
+        return Err(StudyError::one(StudyProblem::UnknownCase { case: study.case.clone(), known }));
     };
     for (name, v) in case_si(case, infos.plant) {
         r.case_si.insert(format!("controller.{name}"), v);
     }
     if study.stop_time.is_nan() || study.stop_time <= 0.0 || !study.stop_time.is_finite() {
-        r.problems.push(format!("stop time {} s: must be positive", py_float(study.stop_time)));
+        r.problems.push(StudyProblem::NotPositive { what: "stop time", seconds: study.stop_time });
     }
     if study.step_size.is_nan() || study.step_size <= 0.0 || !study.step_size.is_finite() {
-        r.problems.push(format!("communication step {} s: must be positive", py_float(study.step_size)));
+        r.problems.push(StudyProblem::NotPositive { what: "communication step", seconds: study.step_size });
     } else {
         let n = study.stop_time / study.step_size;
         if (n - n.round()).abs() > 1e-6 {
-            r.problems.push(format!(
-                "stop time {} s is not a whole number of steps of {} s",
-                py_float(study.stop_time),
-                py_float(study.step_size)
-            ));
+            r.problems.push(StudyProblem::NotWholeSteps { stop: study.stop_time, step: study.step_size });
         }
     }
     for name in &study.record {
         match name.split_once('.') {
             Some((inst, var)) if infos.get(inst).is_some() => {
                 if infos.get(inst).and_then(|md| md.variable(var)).is_none() {
-                    r.problems.push(format!("record: '{name}': no such variable"));
+                    r.problems.push(StudyProblem::Record { name: name.clone(), reason: ": no such variable" });
                 }
             }
-            _ => r.problems.push(format!("record: '{name}' is not '<plant|controller>.<variable>'")),
+            _ => r
+                .problems
+                .push(StudyProblem::Record { name: name.clone(), reason: " is not '<plant|controller>.<variable>'" }),
         }
     }
     // fixed values: the .ssv files, then [set] (which wins)
@@ -682,12 +988,12 @@ pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
     };
     for (inst, path) in &study.ssv {
         if infos.get(inst).is_none() {
-            r.problems.push(format!("ssv: unknown instance '{inst}' (plant or controller)"));
+            r.problems.push(StudyProblem::SsvInstance { instance: inst.clone() });
             continue;
         }
         match ssv_values(path, inst) {
             Ok(vals) => vals.into_iter().for_each(|(k, v)| put(&mut fixed_text, k, v)),
-            Err(e) => r.problems.push(format!("ssv {inst} = {}: {e}", path.display())),
+            Err(source) => r.problems.push(StudyProblem::Ssv { instance: inst.clone(), path: path.clone(), source }),
         }
     }
     for (k, v) in &study.set {
@@ -704,14 +1010,14 @@ pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
     let mut seen = BTreeSet::new();
     for a in &study.axes {
         if !seen.insert(a.name.clone()) {
-            r.problems.push(format!("axis {}: given twice", a.name));
+            r.problems.push(StudyProblem::Axis { axis: a.name.clone(), reason: "given twice".into() });
         }
     }
     let mut point_names: Vec<String> = Vec::new();
     for p in &study.points {
         for (name, _) in p {
             if seen.contains(name) {
-                r.problems.push(format!("point {name}: also an axis"));
+                r.problems.push(StudyProblem::Point { point: name.clone(), reason: "also an axis".into() });
             }
             if !point_names.contains(name) {
                 point_names.push(name.clone());
@@ -722,10 +1028,10 @@ pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
         let missing: Vec<&str> =
             point_names.iter().filter(|n| !p.iter().any(|(k, _)| k == *n)).map(|s| s.as_str()).collect();
         if !missing.is_empty() {
-            r.problems.push(format!(
-                "point {p:?}: has no value for {} (every point sets the same names)",
-                missing.join(", ")
-            ));
+            r.problems.push(StudyProblem::Point {
+                point: format!("{p:?}"),
+                reason: format!("has no value for {} (every point sets the same names)", missing.join(", ")),
+            });
         }
     }
     let mut grid_values: Vec<Vec<Option<Val>>> = Vec::new();
@@ -745,27 +1051,29 @@ pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
         let hi = r.value(&a.name, hi_t, &format!("axis {} (high)", a.name), &fixed);
         let v = a.name.split_once('.').and_then(|(i, n)| infos.get(i)?.variable(n));
         if let Some(v) = v.filter(|v| v.ty != VarType::Real) {
-            r.problems.push(format!("axis {}: a range needs a Real variable, {} is {}", a.name, a.name, v.ty.name()));
+            r.problems.push(StudyProblem::Axis {
+                axis: a.name.clone(),
+                reason: format!("a range needs a Real variable, {} is {}", a.name, v.ty.name()),
+            });
         } else if let (Some(Val::Real(l)), Some(Val::Real(h))) = (lo, hi) {
             if l.is_nan() || h.is_nan() || l >= h {
-                r.problems.push(format!(
-                    "axis {}: range low {} is not below high {}",
-                    a.name,
-                    py_float(l),
-                    py_float(h)
-                ));
+                r.problems.push(StudyProblem::Axis {
+                    axis: a.name.clone(),
+                    reason: format!("range low {} is not below high {}", py_float(l), py_float(h)),
+                });
             }
         }
         bounds.push((lo, hi));
     }
     if !sampled_axes.is_empty() && study.samples <= 0 {
-        r.problems.push("sampled axes need samples > 0 ([sampling] samples = N, or --samples N)".into());
+        r.problems
+            .push(StudyProblem::Sampling("sampled axes need samples > 0 ([sampling] samples = N, or --samples N)"));
     }
     if study.samples > 0 && sampled_axes.is_empty() {
-        r.problems.push("samples given but no axis has a range".into());
+        r.problems.push(StudyProblem::Sampling("samples given but no axis has a range"));
     }
     if study.method != "lhs" && study.method != "mc" {
-        r.problems.push(format!("sampling method '{}': use 'lhs' or 'mc'", study.method));
+        r.problems.push(StudyProblem::Method { method: study.method.clone() });
     }
     let mut point_values: Vec<Vec<(String, Option<Val>)>> = Vec::new();
     for (j, p) in study.points.iter().enumerate() {
@@ -777,16 +1085,16 @@ pub fn plan(study: &Study, infos: &Infos) -> Result<Vec<Run>, StudyError> {
     }
     for name in &point_names {
         if fixed.iter().any(|(n, _)| n == name) {
-            r.problems.push(format!("point {name}: also a fixed value in [set]"));
+            r.problems.push(StudyProblem::Point { point: name.clone(), reason: "also a fixed value in [set]".into() });
         }
     }
     for a in &study.axes {
         if study.set.iter().any(|(n, _)| *n == a.name) {
-            r.problems.push(format!("axis {}: also a fixed value in [set]", a.name));
+            r.problems.push(StudyProblem::Axis { axis: a.name.clone(), reason: "also a fixed value in [set]".into() });
         }
     }
     if !r.problems.is_empty() {
-        return Err(StudyError(r.problems));
+        return Err(StudyError { problems: r.problems });
     }
     let some = |v: &Option<Val>| v.expect("checked: no problem left");
     let mut samples: Vec<Vec<(String, Val)>> = vec![Vec::new()];
@@ -970,5 +1278,54 @@ mod tests {
         assert_eq!(py_float(10.0), "10.0");
         assert_eq!(py_float(1e-7), "1e-07");
         assert_eq!(py_float(0.001), "0.001");
+    }
+
+    #[test]
+    fn problems_of_a_study_file_and_of_the_inline_form_are_typed() {
+        let data: toml::Table = r#"
+            [study]
+            stop_time = "2 kg"
+            colour = "red"
+            [[axis]]
+            values = [1]
+            [[axis]]
+            name = "controller.C_hat"
+            range = [1]
+            [wrong]
+        "#
+        .parse()
+        .expect("TOML");
+        let e = study_from_toml(&data, Path::new("."), "s").expect_err("four problems");
+        let p = &e.problems;
+        assert!(
+            p.contains(&StudyProblem::UnknownTable {
+                table: "wrong".into(),
+                known: "axis, fmus, metrics, point, sampling, set, ssv, study".into()
+            }),
+            "{e}"
+        );
+        assert!(p.contains(&StudyProblem::UnknownKey { table: "study", key: "colour".into(), known: String::new() }));
+        assert!(p.contains(&StudyProblem::AxisWithoutName { number: 1 }));
+        assert!(p.contains(&StudyProblem::Axis {
+            axis: "controller.C_hat".into(),
+            reason: "range must be [low, high]".into()
+        }));
+        assert!(p.iter().any(|p| matches!(p, StudyProblem::SettingUnit { setting, source: units::UnitError::Dimension { .. } } if setting == "[study] stop_time")), "{e}");
+        assert_eq!(e.messages().len(), 5);
+
+        let e = inline(&["C_hat".into(), "controller.C_hat=".into()], &["x=1".into()]).expect_err("three");
+        assert_eq!(
+            e.problems,
+            [
+                StudyProblem::Argument {
+                    option: "--set",
+                    item: "C_hat".into(),
+                    reason: "expected NAME=VALUE[,VALUE...]"
+                },
+                StudyProblem::Argument { option: "--set", item: "controller.C_hat=".into(), reason: "no value" },
+                StudyProblem::Argument { option: "--sample", item: "x=1".into(), reason: "expected NAME=LOW..HIGH" },
+            ]
+        );
+        assert_eq!(e.to_string().lines().next(), Some("--set 'C_hat': expected NAME=VALUE[,VALUE...]"));
     }
 }

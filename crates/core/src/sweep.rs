@@ -95,7 +95,7 @@ pub struct SweepArgs {
 }
 
 fn study_of(args: &SweepArgs) -> Result<Study, StudyError> {
-    let one = |s: String| StudyError(vec![s]);
+    let one = StudyError::one;
     let mut study = match &args.study {
         Some(p) => study::load_study(p)?,
         None => Study {
@@ -674,7 +674,7 @@ pub struct Summary {
 /// Runs `webtension sweep`; Err((message, exit code)).
 pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
     let refused = |e: StudyError| {
-        let lines: Vec<String> = e.0.iter().map(|p| format!("  {p}")).collect();
+        let lines: Vec<String> = e.problems.iter().map(|p| format!("  {p}")).collect();
         format!("the study was refused before any run:\n{}", lines.join("\n"))
     };
     let study = study_of(args).map_err(refused)?;
@@ -693,7 +693,8 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
     let (pair, report) = Pair::checked(&plant, &controller, map.map(|m| m.as_path()), study.assume_no_feedthrough)
         .map_err(|e| match e {
             super::pair::PairError::Contract(ContractError::Refused { .. }) => {
-                refused(StudyError(e.to_string().lines().map(String::from).collect()))
+                let lines: Vec<String> = e.to_string().lines().map(|l| format!("  {l}")).collect();
+                format!("the study was refused before any run:\n{}", lines.join("\n"))
             }
             e => e.to_string(),
         })?;
@@ -703,7 +704,7 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
     let infos = Infos { plant: &pair.plant_md, controller: &pair.controller_md, coupling: &pair.coupling };
     let runs = study::plan(&study, &infos).map_err(refused)?;
     if runs.is_empty() {
-        return Err(refused(StudyError(vec!["the study has no runs".into()])));
+        return Err(refused(StudyError::one(study::StudyProblem::NoRuns)));
     }
     if args.dry_run {
         for r in &runs {

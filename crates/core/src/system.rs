@@ -22,8 +22,237 @@ use fmi::traits::FmiImport;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-/// A failure of the master or of an FMI call, as a message for a person.
-pub type Error = String;
+/// A failure of the coupled run: an FMU that cannot be opened, a wiring the master refuses,
+/// an FMI call that failed. Each variant carries the names and values at fault; its text is
+/// the message a person reads (the CLI prints it, a result table keeps it in `error`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// The file cannot be extracted as a zip archive.
+    #[error("{instance}: {reason} (not an FMU?)")]
+    NotAnFmu {
+        /// Instance name.
+        instance: String,
+        /// Why the extraction failed.
+        reason: String,
+    },
+    /// No `modelDescription.xml` in the archive.
+    #[error("{instance}: {} has no modelDescription.xml", path.display())]
+    NoModelDescription {
+        /// Instance name.
+        instance: String,
+        /// The FMU file.
+        path: PathBuf,
+    },
+    /// The model description does not parse.
+    #[error("{instance}: {}: {reason}", path.display())]
+    ModelDescription {
+        /// Instance name.
+        instance: String,
+        /// The FMU file.
+        path: PathBuf,
+        /// The parser's message.
+        reason: String,
+    },
+    /// An FMI version the master does not run.
+    #[error("{instance}: {}: FMI {version}, need 2.0", path.display())]
+    FmiVersion {
+        /// Instance name.
+        instance: String,
+        /// The FMU file.
+        path: PathBuf,
+        /// `fmiVersion` of the model description.
+        version: String,
+    },
+    /// The FMU has no Co-Simulation interface.
+    #[error("{instance}: {} is not a Co-Simulation FMU", path.display())]
+    NotCoSimulation {
+        /// Instance name.
+        instance: String,
+        /// The FMU file.
+        path: PathBuf,
+    },
+    /// The binary cannot be loaded (or the import folder made).
+    #[error("{instance}: cannot import {}: {reason}{}", path.display(), host_hint(reason))]
+    Import {
+        /// Instance name.
+        instance: String,
+        /// The FMU file.
+        path: PathBuf,
+        /// The loader's message.
+        reason: String,
+    },
+    /// `fmi2Instantiate` returned no instance.
+    #[error("fmi2Instantiate of {instance} failed: {reason}{}{}", with_colon(message), host_hint(&format!("{reason}{}", with_colon(message))))]
+    Instantiate {
+        /// Instance name.
+        instance: String,
+        /// The importer's message.
+        reason: String,
+        /// The FMU's last logged warning or error.
+        message: Option<String>,
+    },
+    /// An FMI call returned a status other than OK/Warning.
+    #[error("{function} of {instance} returned {status} at t = {time:.6} s{}", with_colon(message))]
+    Call {
+        /// The call (`fmi2DoStep`, ...), or what it did.
+        function: String,
+        /// Instance name.
+        instance: String,
+        /// `fmi2Discard`, `fmi2Error` or `fmi2Fatal`.
+        status: String,
+        /// Simulation time of the call, s.
+        time: f64,
+        /// The FMU's last logged warning or error: the model's own reason.
+        message: Option<String>,
+    },
+    /// No such variable.
+    #[error("{instance} ({model}) has no variable '{variable}'")]
+    NoVariable {
+        /// Instance name.
+        instance: String,
+        /// The model's name.
+        model: String,
+        /// The name asked for.
+        variable: String,
+    },
+    /// A model's own name that the mapping file gives a contract name.
+    #[error("{instance} ({model}): '{variable}' is the contract's '{contract}' through the mapping file: name it {instance}.{contract}")]
+    Renamed {
+        /// Instance name.
+        instance: String,
+        /// The model's name.
+        model: String,
+        /// The model's variable.
+        variable: String,
+        /// Its contract name.
+        contract: String,
+    },
+    /// Not `<instance>.<variable>`.
+    #[error("{name:?} is not of the form '<instance>.<variable>'")]
+    BadName {
+        /// The name given.
+        name: String,
+    },
+    /// No FMU instance of that name.
+    #[error("no FMU instance '{instance}' (instances: {known})")]
+    NoInstance {
+        /// The instance asked for.
+        instance: String,
+        /// The system's instances, comma-separated.
+        known: String,
+    },
+    /// A connection's end has the wrong causality.
+    #[error("{instance}.{variable} is {found}, not {expected}")]
+    Causality {
+        /// Instance name.
+        instance: String,
+        /// Variable.
+        variable: String,
+        /// Its causality.
+        found: String,
+        /// What the connection needs ("output" or "input").
+        expected: &'static str,
+    },
+    /// Only Real variables are connected or recorded.
+    #[error("{instance}.{variable} is {ty}; only Real variables can be {what}")]
+    NotReal {
+        /// Instance name.
+        instance: String,
+        /// Variable.
+        variable: String,
+        /// Its type.
+        ty: &'static str,
+        /// "connected" or "recorded".
+        what: &'static str,
+    },
+    /// A problem of one connection.
+    #[error("connection {connection}: {source}")]
+    InConnection {
+        /// The connection, "a.x -> b.y".
+        connection: String,
+        /// What is wrong with it.
+        source: Box<RunError>,
+    },
+    /// A problem of one recorded name.
+    #[error("--record {name}: {source}")]
+    InRecord {
+        /// The name to record.
+        name: String,
+        /// What is wrong with it.
+        source: Box<RunError>,
+    },
+    /// An input fed by two connections.
+    #[error("input {instance}.{variable} is connected twice")]
+    ConnectedTwice {
+        /// Instance name.
+        instance: String,
+        /// Input.
+        variable: String,
+    },
+    /// A connection from an FMU into its own input that feeds straight through.
+    #[error("algebraic loop: {connection} feeds straight through {instance}")]
+    SelfLoop {
+        /// The connection.
+        connection: String,
+        /// The FMU.
+        instance: String,
+    },
+    /// A loop of direct-feedthrough connections between FMUs.
+    #[error("algebraic loop through FMUs with direct feedthrough: {} (connections {})", instances.join(", "), connections.join(", "))]
+    AlgebraicLoop {
+        /// The FMUs in the loop, by name.
+        instances: Vec<String>,
+        /// The connections that close it.
+        connections: Vec<String>,
+    },
+    /// A start value of another type than the variable's.
+    #[error("{instance}.{variable} is {ty}, got {value}")]
+    ValueType {
+        /// Instance name.
+        instance: String,
+        /// Variable.
+        variable: String,
+        /// The variable's type.
+        ty: &'static str,
+        /// The value given.
+        value: String,
+    },
+    /// A String start value with a NUL in it.
+    #[error("{instance}.{variable}: a NUL in the string")]
+    Nul {
+        /// Instance name.
+        instance: String,
+        /// Variable.
+        variable: String,
+    },
+    /// A communication step that is not a positive number.
+    #[error("the communication step must be positive, got {step}")]
+    Step {
+        /// The step, s.
+        step: f64,
+    },
+    /// A stop time before the system's time.
+    #[error("stop time {stop} s is before the current time {now} s")]
+    StopBeforeNow {
+        /// The stop time, s.
+        stop: f64,
+        /// The system's time, s.
+        now: f64,
+    },
+}
+
+fn with_colon(message: &Option<String>) -> String {
+    message.as_deref().map(|m| format!(": {m}")).unwrap_or_default()
+}
+
+impl From<RunError> for String {
+    fn from(e: RunError) -> String {
+        e.to_string()
+    }
+}
+
+/// What the system's functions return on failure.
+pub type Error = RunError;
 
 /// One FMU of the system: its model description and, once instantiated, its instance.
 pub struct Component {
@@ -51,15 +280,20 @@ impl Component {
     /// Reads the FMU's model description (nothing is loaded yet); the FMU is extracted into
     /// the cache unless a run did so before.
     pub fn open(name: &str, path: &Path) -> Result<Self, Error> {
-        let dir = super::cache::extracted(path).map_err(|e| format!("{name}: {e} (not an FMU?)"))?;
+        let (instance, file) = (name.to_string(), path.to_path_buf());
+        let dir = super::cache::extracted(path).map_err(|reason| RunError::NotAnFmu { instance, reason })?;
         let xml = std::fs::read_to_string(dir.join("modelDescription.xml"))
-            .map_err(|_| format!("{name}: {} has no modelDescription.xml", path.display()))?;
-        let md = ModelDescription::parse(&xml).map_err(|e| format!("{name}: {}: {e}", path.display()))?;
+            .map_err(|_| RunError::NoModelDescription { instance: name.into(), path: file.clone() })?;
+        let md = ModelDescription::parse(&xml).map_err(|reason| RunError::ModelDescription {
+            instance: name.into(),
+            path: file.clone(),
+            reason,
+        })?;
         if md.fmi_version != "2.0" {
-            return Err(format!("{name}: {}: FMI {}, need 2.0", path.display(), md.fmi_version));
+            return Err(RunError::FmiVersion { instance: name.into(), path: file, version: md.fmi_version });
         }
         if !md.co_simulation {
-            return Err(format!("{name}: {} is not a Co-Simulation FMU", path.display()));
+            return Err(RunError::NotCoSimulation { instance: name.into(), path: file });
         }
         Ok(Component {
             name: name.into(),
@@ -77,7 +311,11 @@ impl Component {
 
     /// The variable `var`, or an error naming the FMU.
     pub fn variable(&self, var: &str) -> Result<&Variable, Error> {
-        self.md.variable(var).ok_or_else(|| format!("{} ({}) has no variable '{var}'", self.name, self.md.model_name))
+        self.md.variable(var).ok_or_else(|| RunError::NoVariable {
+            instance: self.name.clone(),
+            model: self.md.model_name.clone(),
+            variable: var.into(),
+        })
     }
 
     /// The variable behind `name` (an alias of [`Component::aliases`] or the model's own name)
@@ -109,19 +347,18 @@ impl Component {
     fn instantiate(&mut self) -> Result<(), Error> {
         if self.import.is_none() {
             // the cached extraction, seen through a folder of links (no unzip)
-            let dir = super::cache::import_dir(&self.dir, self.md.once_per_process)
-                .map_err(|e| format!("{}: cannot import {}: {e}", self.name, self.path.display()))?;
-            let imp = Fmi2Import::new(dir, &self.xml).map_err(|e| {
-                let e = e.to_string();
-                format!("{}: cannot import {}: {e}{}", self.name, self.path.display(), host_hint(&e))
-            })?;
+            let import =
+                |reason: String| RunError::Import { instance: self.name.clone(), path: self.path.clone(), reason };
+            let dir = super::cache::import_dir(&self.dir, self.md.once_per_process).map_err(import)?;
+            let imp = Fmi2Import::new(dir, &self.xml).map_err(|e| import(e.to_string()))?;
             self.import = Some(imp);
         }
         let imp = self.import.as_ref().expect("imported above");
         let _ = imp.model_description();
-        let inst = imp.instantiate_cs(&self.name, false, false).map_err(|e| {
-            let e = format!("{e}{}", super::log::last_message(&self.name));
-            format!("fmi2Instantiate of {} failed: {e}{}", self.name, host_hint(&e))
+        let inst = imp.instantiate_cs(&self.name, false, false).map_err(|e| RunError::Instantiate {
+            instance: self.name.clone(),
+            reason: e.to_string(),
+            message: super::log::last(&self.name),
         })?;
         self.instance = Some(inst);
         self.initialized = false;
@@ -153,8 +390,13 @@ pub fn resolve_in<'a>(
     aliases: &'a Aliases,
     name: &str,
 ) -> Result<(&'a Variable, Option<&'a Alias>), Error> {
-    let variable =
-        |var: &str| md.variable(var).ok_or_else(|| format!("{instance} ({}) has no variable '{var}'", md.model_name));
+    let variable = |var: &str| {
+        md.variable(var).ok_or_else(|| RunError::NoVariable {
+            instance: instance.into(),
+            model: md.model_name.clone(),
+            variable: var.into(),
+        })
+    };
     match aliases.get(name) {
         Some(a) => Ok((variable(&a.name)?, Some(a))),
         None => match aliases
@@ -163,10 +405,12 @@ pub fn resolve_in<'a>(
         {
             // hidden, as the contract's view of a mapped plant hides it: the mapping gives it a
             // contract name (an alias by another name leaves the model's own name usable)
-            Some((c, _)) => Err(format!(
-                "{instance} ({}): '{name}' is the contract's '{c}' through the mapping file: name it {instance}.{c}",
-                md.model_name
-            )),
+            Some((c, _)) => Err(RunError::Renamed {
+                instance: instance.into(),
+                model: md.model_name.clone(),
+                variable: name.into(),
+                contract: c.clone(),
+            }),
             None => Ok((variable(name)?, None)),
         },
     }
@@ -303,7 +547,7 @@ pub struct System {
 fn split(name: &str) -> Result<(&str, &str), Error> {
     match name.split_once('.') {
         Some((a, b)) if !a.is_empty() && !b.is_empty() => Ok((a, b)),
-        _ => Err(format!("{name:?} is not of the form '<instance>.<variable>'")),
+        _ => Err(RunError::BadName { name: name.into() }),
     }
 }
 
@@ -315,24 +559,30 @@ impl System {
         for l in &links {
             for ((c, var), causality) in [(&l.src, "output"), (&l.dst, "input")] {
                 let comp = &components[*c];
-                let v = comp.variable(var).map_err(|e| format!("connection {}: {e}", l.label))?;
+                let within = |e: RunError| RunError::InConnection { connection: l.label.clone(), source: Box::new(e) };
+                let v = comp.variable(var).map_err(within)?;
                 if v.causality != causality {
-                    return Err(format!(
-                        "connection {}: {}.{var} is {}, not {causality}",
-                        l.label, comp.name, v.causality
-                    ));
+                    return Err(within(RunError::Causality {
+                        instance: comp.name.clone(),
+                        variable: var.clone(),
+                        found: v.causality.clone(),
+                        expected: causality,
+                    }));
                 }
                 if v.ty != VarType::Real {
-                    return Err(format!(
-                        "connection {}: {}.{var} is {}; only Real variables can be connected",
-                        l.label,
-                        comp.name,
-                        v.ty.name()
-                    ));
+                    return Err(within(RunError::NotReal {
+                        instance: comp.name.clone(),
+                        variable: var.clone(),
+                        ty: v.ty.name(),
+                        what: "connected",
+                    }));
                 }
             }
             if !sinks.insert(l.dst.clone()) {
-                return Err(format!("input {}.{} is connected twice", components[l.dst.0].name, l.dst.1));
+                return Err(RunError::ConnectedTwice {
+                    instance: components[l.dst.0].name.clone(),
+                    variable: l.dst.1.clone(),
+                });
             }
         }
         let order = evaluation_order(&components, &links)?;
@@ -360,13 +610,19 @@ impl System {
     pub fn check_record(&self, names: &[String]) -> Result<Vec<Recorded>, Error> {
         let mut out = Vec::new();
         for r in names {
-            let (inst, var) = split(r).map_err(|e| format!("--record {e}"))?;
-            let c = self.index(inst).ok_or_else(|| {
-                format!("--record {r}: no FMU instance '{inst}' (instances: {})", self.instance_names())
-            })?;
-            let (v, alias) = self.components[c].resolve(var).map_err(|e| format!("--record {r}: {e}"))?;
+            let within = |e: RunError| RunError::InRecord { name: r.clone(), source: Box::new(e) };
+            let (inst, var) = split(r).map_err(within)?;
+            let c = self
+                .index(inst)
+                .ok_or_else(|| within(RunError::NoInstance { instance: inst.into(), known: self.instance_names() }))?;
+            let (v, alias) = self.components[c].resolve(var).map_err(within)?;
             if v.ty != VarType::Real {
-                return Err(format!("--record {r}: {} is {}; only Real variables can be recorded", r, v.ty.name()));
+                return Err(within(RunError::NotReal {
+                    instance: inst.into(),
+                    variable: var.into(),
+                    ty: v.ty.name(),
+                    what: "recorded",
+                }));
             }
             let conv = alias.filter(|a| a.converts()).map(|a| (a.factor, a.offset));
             out.push((c, v.name.clone(), conv));
@@ -526,11 +782,11 @@ impl System {
     /// step is shorter and ends at `stop_time` (as master.py does).
     pub fn run(&mut self, stop_time: f64, step_size: f64, profile: bool) -> Result<Trajectory, Error> {
         if step_size.is_nan() || step_size <= 0.0 || !step_size.is_finite() {
-            return Err(format!("the communication step must be positive, got {step_size}"));
+            return Err(RunError::Step { step: step_size });
         }
         let n_float = (stop_time - self.time) / step_size;
         if n_float < -1e-6 || !n_float.is_finite() {
-            return Err(format!("stop time {stop_time} s is before the current time {} s", self.time));
+            return Err(RunError::StopBeforeNow { stop: stop_time, now: self.time });
         }
         if self.clock.2 != Some(step_size) {
             self.clock = (self.time, 0, Some(step_size));
@@ -618,7 +874,13 @@ fn check(r: Result<(), fmi::fmi2::Fmi2Error>, what: &str, comp: &Component, t: f
             fmi::fmi2::Fmi2Error::Fatal => "fmi2Fatal".to_string(),
             other => other.to_string(),
         };
-        format!("{what} of {} returned {status} at t = {t:.6} s{}", comp.name, super::log::last_message(&comp.name))
+        RunError::Call {
+            function: what.into(),
+            instance: comp.name.clone(),
+            status,
+            time: t,
+            message: super::log::last(&comp.name),
+        }
     })
 }
 
@@ -632,10 +894,17 @@ fn set_values(comp: &mut Component, values: &[(String, Value)]) -> Result<(), Er
             (Value::Boolean(b), VarType::Boolean) => comp.inst().set_boolean(&vr, &[*b as i32]),
             (Value::String(s), VarType::String) => {
                 let cs = std::ffi::CString::new(s.as_str())
-                    .map_err(|_| format!("{}.{name}: a NUL in the string", comp.name))?;
+                    .map_err(|_| RunError::Nul { instance: comp.name.clone(), variable: name.clone() })?;
                 comp.inst().set_string(&vr, &[cs]).map(|_| fmi::fmi2::Fmi2Res::OK)
             }
-            (val, ty) => return Err(format!("{}.{name} is {}, got {val:?}", comp.name, ty.name())),
+            (val, ty) => {
+                return Err(RunError::ValueType {
+                    instance: comp.name.clone(),
+                    variable: name.clone(),
+                    ty: ty.name(),
+                    value: format!("{val:?}"),
+                })
+            }
         };
         check(r.map(|_| ()), &format!("setting the start value of {name}"), comp, 0.0)?;
     }
@@ -652,7 +921,7 @@ pub fn evaluation_order(components: &[Component], links: &[Link]) -> Result<Vec<
         let (si, di) = (l.src.0, l.dst.0);
         if components[di].feeds_through(&l.dst.1) && !edges[si].contains(&di) {
             if si == di {
-                return Err(format!("algebraic loop: {} feeds straight through {}", l.label, components[di].name));
+                return Err(RunError::SelfLoop { connection: l.label.clone(), instance: components[di].name.clone() });
             }
             edges[si].insert(di);
             indeg[di] += 1;
@@ -672,20 +941,17 @@ pub fn evaluation_order(components: &[Component], links: &[Link]) -> Result<Vec<
         }
     }
     if order.len() != n {
-        let mut left: Vec<&str> = (0..n).filter(|i| !order.contains(i)).map(|i| components[i].name.as_str()).collect();
-        left.sort();
-        let through: Vec<&str> = links
+        let mut instances: Vec<String> =
+            (0..n).filter(|i| !order.contains(i)).map(|i| components[i].name.clone()).collect();
+        instances.sort();
+        let connections: Vec<String> = links
             .iter()
             .filter(|l| {
                 !order.contains(&l.src.0) && !order.contains(&l.dst.0) && components[l.dst.0].feeds_through(&l.dst.1)
             })
-            .map(|l| l.label.as_str())
+            .map(|l| l.label.clone())
             .collect();
-        return Err(format!(
-            "algebraic loop through FMUs with direct feedthrough: {} (connections {})",
-            left.join(", "),
-            through.join(", ")
-        ));
+        return Err(RunError::AlgebraicLoop { instances, connections });
     }
     Ok(order)
 }

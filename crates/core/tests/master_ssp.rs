@@ -69,3 +69,38 @@ fn kgf_to_newton_on_a_connection_is_one_multiplication() {
     assert!(Conversion::units(n, n).is_identity());
     assert_eq!(Conversion::linear(1.0, 0.0), Conversion::default());
 }
+
+#[test]
+fn failures_are_typed_and_an_fmu_refusal_carries_the_fmus_own_message() {
+    use webtension_core::system::{RunError, Value};
+    let Some(mut p) = case4() else { return };
+    let e = p.system.prepare(&["plant.no_such".into()]).expect_err("an unknown variable");
+    let RunError::InRecord { name, source } = &e else { panic!("{e:?}") };
+    assert_eq!(name, "plant.no_such");
+    assert!(
+        matches!(&**source, RunError::NoVariable { instance, variable, .. } if instance == "plant" && variable == "no_such")
+    );
+    let e = p.system.prepare(&["tension".into()]).expect_err("not instance.variable");
+    assert!(matches!(&e, RunError::InRecord { source, .. } if matches!(**source, RunError::BadName { .. })), "{e:?}");
+
+    // the controller refuses a negative friction estimate: the run's error is the FMI call's,
+    // with the FMU's logged reason in it
+    let c = p.system.index("controller").expect("controller");
+    p.start[c].push(("b_hat".into(), Value::Real(-1.0)));
+    let e = p.system.initialize(&p.start, 0.0).expect_err("b_hat below its min");
+    let RunError::Call { function, instance, status, message, .. } = &e else { panic!("{e:?}") };
+    assert_eq!(
+        (function.as_str(), instance.as_str(), status.as_str()),
+        ("setting the start value of b_hat", "controller", "fmi2Error")
+    );
+    let message = message.as_deref().expect("the FMU logged why");
+    assert!(message.contains("b_hat"), "{message}");
+    assert!(e.to_string().ends_with(message), "{e}");
+
+    p.start[c].pop();
+    p.system.prepare(&[]).expect("record nothing");
+    p.system.initialize(&p.start, 0.0).expect("initialize");
+    assert_eq!(p.system.run(1.0, -1e-3, false).expect_err("a negative step"), RunError::Step { step: -1e-3 });
+    p.system.run(0.01, 1e-3, false).expect("ten steps");
+    assert!(matches!(p.system.run(0.005, 1e-3, false), Err(RunError::StopBeforeNow { .. })));
+}

@@ -137,3 +137,42 @@ fn the_coupled_run_document_of_studies_md() {
     assert_eq!(study::run_document("Case4", &values, 10.0, 0.001, &GUIDS, &coupling), documented);
     assert_eq!(study::run_id("Case4", &values, 10.0, 0.001, &GUIDS, &coupling), id);
 }
+
+#[test]
+fn a_plan_lists_every_problem_as_a_typed_variant() {
+    use study::{Raw, Study, StudyProblem};
+    let (Some(plant), Some(controller)) = (common::fmu("WebPlant"), common::fmu("TensionController")) else {
+        return;
+    };
+    let pair = Pair::open(&plant, &controller, Default::default(), false).expect("the FMUs");
+    let infos = Infos { plant: &pair.plant_md, controller: &pair.controller_md, coupling: &pair.coupling };
+    let s = |k: &str, v: &str| (k.to_string(), Raw::Str(v.into()));
+    let study = Study {
+        set: vec![s("controller.C_hatt", "0.1"), s("controller.tension_ref", "2 V"), s("controller.b_hat", "-1")],
+        stop_time: 1.0,
+        step_size: 0.3,
+        method: "sobol".into(),
+        ..Default::default()
+    };
+    let e = study::plan(&study, &infos).expect_err("five problems");
+    let p = &e.problems;
+    assert!(p.contains(&StudyProblem::NotWholeSteps { stop: 1.0, step: 0.3 }), "{e}");
+    assert!(p.contains(&StudyProblem::Method { method: "sobol".into() }), "{e}");
+    assert!(
+        p.iter().any(|p| matches!(p, StudyProblem::NoVariable { variable, hint, .. }
+            if variable == "C_hatt" && hint.contains("C_hat"))),
+        "{e}"
+    );
+    assert!(
+        p.iter().any(|p| matches!(p, StudyProblem::Unit { place, source: webtension_core::units::UnitError::Dimension { .. }, .. }
+            if place == "set controller.tension_ref")),
+        "{e}"
+    );
+    assert!(
+        p.iter().any(|p| matches!(p, StudyProblem::Bound { side: "below", bound: "min", limit, .. } if *limit == 0.0)),
+        "{e}"
+    );
+    let unknown = Study { case: "Case9".into(), ..Default::default() };
+    assert!(matches!(&study::plan(&unknown, &infos).expect_err("no Case9").problems[..],
+        [StudyProblem::UnknownCase { case, .. }] if case == "Case9"));
+}

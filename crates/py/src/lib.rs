@@ -349,7 +349,7 @@ fn study_dict<'py>(py: Python<'py>, s: &Study) -> PyResult<Bound<'py, PyDict>> {
 fn load_study<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
     match study::load_study(std::path::Path::new(path)) {
         Ok(s) => study_dict(py, &s),
-        Err(e) => study_error(py, e.0),
+        Err(e) => study_error(py, e.messages()),
     }
 }
 
@@ -359,7 +359,7 @@ fn load_study<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> 
 fn inline<'py>(py: Python<'py>, sets: Vec<String>, samples: Vec<String>) -> PyResult<Bound<'py, PyTuple>> {
     let (fixed, axes) = match study::inline(&sets, &samples) {
         Ok(x) => x,
-        Err(e) => return study_error(py, e.0),
+        Err(e) => return study_error(py, e.messages()),
     };
     let s = Study { set: fixed, axes, ..Study::default() };
     let d = study_dict(py, &s)?;
@@ -487,7 +487,7 @@ impl Plan {
         let infos = study::Infos { plant: &pair.plant_md, controller: &pair.controller_md, coupling: &pair.coupling };
         let runs = match study::plan(&study, &infos) {
             Ok(r) => r,
-            Err(e) => return study_error(py, e.0),
+            Err(e) => return study_error(py, e.messages()),
         };
         let args = PyTuple::new(
             py,
