@@ -170,7 +170,15 @@ fn main() -> ExitCode {
             })
         }),
         Cmd::Xml { model } => webtension_cli::package::model_description_of(&model).map(|x| print!("{x}")),
-        Cmd::Design(args) => webtension_design::cli::run(&args),
+        Cmd::Design(args) => {
+            return match webtension_design::cli::run(&args) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("webtension design: {e}");
+                    ExitCode::from(e.exit_status())
+                }
+            }
+        }
         Cmd::Run(_) | Cmd::Sweep(_) | Cmd::CheckPlant(_) => unreachable!("handled above"),
     };
     match r {

@@ -23,6 +23,7 @@
 //! controller's defaults are these rounded values for the default line (a test checks it).
 
 use super::params::DesignConfig;
+use crate::error::DesignError;
 use serde::{Deserialize, Serialize};
 use webtension::control::{ControllerParams, FrictionTuning};
 use webtension::plant::PlantParams;
@@ -107,7 +108,7 @@ pub fn round_sig(x: f64, digits: i32) -> f64 {
 
 /// Designs the tuning for the line of `cfg` with the controller `base` (the designed Case 4
 /// controller; its sample period, geometry and profile are used).
-pub fn design_adaptation(cfg: &DesignConfig, base: &ControllerParams) -> Result<AdaptationDesign, String> {
+pub fn design_adaptation(cfg: &DesignConfig, base: &ControllerParams) -> Result<AdaptationDesign, DesignError> {
     let spec = &cfg.adaptation;
     let p = &cfg.plant;
     let T_s = base.sample_period;
@@ -171,9 +172,10 @@ fn correlation(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// The Case 5 start-up of docs/model.md §5-§6 on the design's plant, with `c` as controller.
-fn simulate(cfg: &DesignConfig, c: &ControllerParams) -> Result<Run, String> {
+fn simulate(cfg: &DesignConfig, c: &ControllerParams) -> Result<Run, DesignError> {
     let p: &PlantParams = &cfg.plant;
-    let mut run = ClosedLoop::startup(p.clone(), c.clone(), cfg.tension_ref)?;
+    let mut run = ClosedLoop::startup(p.clone(), c.clone(), cfg.tension_ref)
+        .map_err(DesignError::simulation("Case 5 start-up"))?;
     let profile = c.speed_profile();
     let (ramp_start, ramp_end) = (profile.t_hold, profile.ramp_end());
     let n = (cfg.startup.t_end / c.sample_period).round() as u64;
@@ -185,8 +187,11 @@ fn simulate(cfg: &DesignConfig, c: &ControllerParams) -> Result<Run, String> {
     let mut history = Vec::new();
     for k in 0..n {
         let t = k as f64 * c.sample_period;
-        let u = run.step().map_err(|e| format!("Case 5 start-up {e}"))?;
-        let f = run.controller.friction_estimate().ok_or("the controller has no friction estimator")?;
+        let u = run.step().map_err(DesignError::simulation("Case 5 start-up"))?;
+        let f = run
+            .controller
+            .friction_estimate()
+            .ok_or_else(|| DesignError::infeasible("Case 5 start-up", "the controller has no friction estimator"))?;
         if f.in_use && in_use_at.is_none() {
             in_use_at = Some(t);
         }
@@ -214,7 +219,10 @@ fn simulate(cfg: &DesignConfig, c: &ControllerParams) -> Result<Run, String> {
         }
     }
     if count == 0 || ramp_phi.0.is_empty() || steady_phi.0.is_empty() {
-        return Err("the start-up has no sliding ramp and steady phase to identify the friction from".into());
+        return Err(DesignError::infeasible(
+            "friction adaptation",
+            "the start-up has no sliding ramp and steady phase to identify the friction from",
+        ));
     }
     Ok(Run {
         x_ramp_min: x_ramp,

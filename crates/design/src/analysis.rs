@@ -8,6 +8,7 @@ use super::loops::{speed_plant, tension_plant, ClosedLoop, PiGains, IN_ECC, IN_T
 use super::margins::{margins, Margins};
 use super::params::DesignConfig;
 use super::tf::{logspace, FreqResponse, Tf};
+use crate::error::DesignError;
 use nalgebra::Complex;
 use serde::Serialize;
 
@@ -26,7 +27,7 @@ pub struct TfReport {
 }
 
 impl TfReport {
-    pub fn new(name: &str, tf: &Tf, omega: &[f64]) -> Result<TfReport, String> {
+    pub fn new(name: &str, tf: &Tf, omega: &[f64]) -> Result<TfReport, DesignError> {
         let c = |v: Vec<Complex<f64>>| -> Vec<(f64, f64)> {
             let mut v = v;
             super::loops::sort_roots(&mut v);
@@ -155,7 +156,7 @@ fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
 }
 
-fn loop_report(plant: &Tf, pi: PiDesign, name: &str, omega: &[f64]) -> Result<LoopReport, String> {
+fn loop_report(plant: &Tf, pi: PiDesign, name: &str, omega: &[f64]) -> Result<LoopReport, DesignError> {
     let l = Tf::pi(pi.K_p, pi.K_i).mul(plant);
     let m = margins(&l)?;
     let mut cp = super::loops::closed_loop_poly(&l).roots()?;
@@ -182,7 +183,7 @@ fn resonance_pole(eig: &[Complex<f64>]) -> (f64, f64) {
     best
 }
 
-pub fn mimo_report(m: &LinearModel, g: &PiGains, omega: &[f64]) -> Result<MimoReport, String> {
+pub fn mimo_report(m: &LinearModel, g: &PiGains, omega: &[f64]) -> Result<MimoReport, DesignError> {
     let cl = ClosedLoop::new(m, g);
     let eig = cl.eigenvalues()?;
     let t_tr = cl.channel(OUT_T, IN_T_REF)?;
@@ -223,14 +224,17 @@ pub fn mimo_report(m: &LinearModel, g: &PiGains, omega: &[f64]) -> Result<MimoRe
 
 /// Unwind roll speed over the start-up: the web leaves at V_ref, the radius shrinks as
 /// (29). Returns samples (t, ω_u, R_u) every `dt_out`.
-pub fn startup_unwind_speed(cfg: &DesignConfig, dt_out: f64) -> Result<Vec<(f64, f64, f64)>, String> {
+pub fn startup_unwind_speed(cfg: &DesignConfig, dt_out: f64) -> Result<Vec<(f64, f64, f64)>, DesignError> {
     let p = &cfg.plant;
     let two_pi = 2.0 * std::f64::consts::PI;
     let radius = |th: f64| p.R_u0 - p.h * th / two_pi;
-    let f = |t: f64, th: f64| -> Result<f64, String> {
+    let f = |t: f64, th: f64| -> Result<f64, DesignError> {
         let r = radius(th);
         if r <= p.R_core {
-            return Err(format!("unwind roll reaches its core during the start-up (t = {t:.3} s)"));
+            return Err(DesignError::infeasible(
+                "start-up",
+                format!("the unwind roll reaches its core (t = {t:.3} s)"),
+            ));
         }
         Ok(cfg.startup.profile.velocity(t) / r)
     };
@@ -241,7 +245,7 @@ pub fn startup_unwind_speed(cfg: &DesignConfig, dt_out: f64) -> Result<Vec<(f64,
     let mut out = vec![(0.0, 0.0, p.R_u0)];
     for k in 0..n {
         let t = k as f64 * h;
-        th = webtension::numerics::rk4_step(t, &th, h, |t, x| Ok::<_, String>([f(t, x[0])?]))?;
+        th = webtension::numerics::rk4_step(t, &th, h, |t, x| Ok::<_, DesignError>([f(t, x[0])?]))?;
         if (k + 1) % every == 0 || k + 1 == n {
             let tt = (k + 1) as f64 * h;
             out.push((tt, f(tt, th[0])?, radius(th[0])));
@@ -251,7 +255,7 @@ pub fn startup_unwind_speed(cfg: &DesignConfig, dt_out: f64) -> Result<Vec<(f64,
 }
 
 /// Run the full design.
-pub fn design(cfg: &DesignConfig) -> Result<Design, String> {
+pub fn design(cfg: &DesignConfig) -> Result<Design, DesignError> {
     cfg.validate()?;
     let p = &cfg.plant;
     let omega = logspace(cfg.grid.w_min, cfg.grid.w_max, cfg.grid.points);
@@ -372,6 +376,6 @@ pub fn design(cfg: &DesignConfig) -> Result<Design, String> {
     Ok(Design { config: cfg.clone(), linear, tension, speed, gains, observer, mimo, life, eccentricity, adaptation })
 }
 
-fn cl_tf(r: &TfReport) -> Result<Tf, String> {
-    r.tf.clone().ok_or_else(|| "internal: transfer function missing".to_string())
+fn cl_tf(r: &TfReport) -> Result<Tf, DesignError> {
+    r.tf.clone().ok_or_else(|| DesignError::numerics(format!("{}: no transfer function", r.name)))
 }

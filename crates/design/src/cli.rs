@@ -4,6 +4,7 @@ use super::analysis::design;
 use super::friction::{identify_fmu, identify_plant, FrictionId};
 use super::params::DesignConfig;
 use super::{plot, report, ssv};
+use crate::error::DesignError;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -50,9 +51,10 @@ pub struct DesignArgs {
 }
 
 /// Run the design command.
-pub fn run(args: &DesignArgs) -> Result<(), String> {
+pub fn run(args: &DesignArgs) -> Result<(), DesignError> {
     if args.print_defaults {
-        let t = toml::to_string_pretty(&DesignConfig::default()).map_err(|e| e.to_string())?;
+        let t = toml::to_string_pretty(&DesignConfig::default())
+            .map_err(|e| DesignError::Serialize { what: "the defaults as TOML", reason: e.to_string() })?;
         print!("{t}");
         return Ok(());
     }
@@ -79,21 +81,21 @@ pub fn run(args: &DesignArgs) -> Result<(), String> {
         }
     };
 
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out).map_err(DesignError::io("create", &args.out))?;
     let text = report::text(&d, friction.as_ref());
     print!("{text}");
     let rpath = args.out.join("design_report.txt");
-    std::fs::write(&rpath, &text).map_err(|e| format!("cannot write {}: {e}", rpath.display()))?;
+    std::fs::write(&rpath, &text).map_err(DesignError::io("write", &rpath))?;
 
     let cp = ssv::controller_params(&d);
     let doc = ssv::ssv_document("TensionController design (Lin 2003, Section IV)", &cp)?;
     let spath = args.ssv.clone().unwrap_or_else(|| args.out.join("TensionController.ssv"));
     if let Some(parent) = spath.parent() {
         if !parent.as_os_str().is_empty() {
-            std::fs::create_dir_all(parent).map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+            std::fs::create_dir_all(parent).map_err(DesignError::io("create", parent))?;
         }
     }
-    std::fs::write(&spath, doc).map_err(|e| format!("cannot write {}: {e}", spath.display()))?;
+    std::fs::write(&spath, doc).map_err(DesignError::io("write", &spath))?;
     println!("\nwrote {}", rpath.display());
     println!("wrote {}", spath.display());
 
@@ -108,8 +110,9 @@ pub fn run(args: &DesignArgs) -> Result<(), String> {
             "friction": &friction,
             "controller_params": &cp,
         });
-        let s = serde_json::to_string(&v).map_err(|e| e.to_string())?;
-        std::fs::write(j, s).map_err(|e| format!("cannot write {}: {e}", j.display()))?;
+        let s = serde_json::to_string(&v)
+            .map_err(|e| DesignError::Serialize { what: "the design as JSON", reason: e.to_string() })?;
+        std::fs::write(j, s).map_err(DesignError::io("write", j))?;
         println!("wrote {}", j.display());
     }
     Ok(())

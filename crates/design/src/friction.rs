@@ -12,6 +12,7 @@
 //! importer exactly as a host would) or through the Rust plant model directly.
 
 use super::params::FrictionIdSpec;
+use crate::error::DesignError;
 use serde::Serialize;
 use std::path::Path;
 use webtension::params::{ParamSet, Scalar};
@@ -45,10 +46,10 @@ pub struct FrictionId {
 }
 
 /// Least-squares line `torque = C + b ω`. Returns (b, C, rms residual).
-pub fn fit_line(omega: &[f64], torque: &[f64]) -> Result<(f64, f64, f64), String> {
+pub fn fit_line(omega: &[f64], torque: &[f64]) -> Result<(f64, f64, f64), DesignError> {
     let n = omega.len();
     if n < 2 || torque.len() != n {
-        return Err(format!("friction fit needs ≥ 2 moving samples (got {n})"));
+        return Err(DesignError::infeasible("friction fit", format!("needs ≥ 2 moving samples (got {n})")));
     }
     let nf = n as f64;
     let mx = omega.iter().sum::<f64>() / nf;
@@ -57,7 +58,7 @@ pub fn fit_line(omega: &[f64], torque: &[f64]) -> Result<(f64, f64, f64), String
     let sxy: f64 = omega.iter().zip(torque).map(|(x, y)| (x - mx) * (y - my)).sum();
     // written with is_nan so that a NaN spread is refused too
     if sxx.is_nan() || sxx <= 0.0 {
-        return Err("friction fit: all steady speeds are equal".into());
+        return Err(DesignError::infeasible("friction fit", "all steady speeds are equal"));
     }
     let b = sxy / sxx;
     let c = my - b * mx;
@@ -73,9 +74,9 @@ pub fn run_series<F>(
     omega_eps: f64,
     mut advance: F,
     source: String,
-) -> Result<FrictionId, String>
+) -> Result<FrictionId, DesignError>
 where
-    F: FnMut(f64, f64) -> Result<f64, String>,
+    F: FnMut(f64, f64) -> Result<f64, DesignError>,
 {
     let dt = spec.step;
     let per_second = (1.0 / dt).round().max(1.0) as usize;
@@ -98,8 +99,9 @@ where
                 break;
             }
             if t >= cap {
-                return Err(format!(
-                    "friction identification: speed did not settle within {cap} s at u_u = {u} V (ω = {omega} rad/s)"
+                return Err(DesignError::infeasible(
+                    "friction identification",
+                    format!("speed did not settle within {cap} s at u_u = {u} V (ω = {omega} rad/s)"),
                 ));
             }
             last_second = omega;
@@ -120,18 +122,18 @@ where
 }
 
 /// Identification on the Rust plant model (no FMU), web detached.
-pub fn identify_plant(params: &PlantParams, spec: &FrictionIdSpec) -> Result<FrictionId, String> {
+pub fn identify_plant(params: &PlantParams, spec: &FrictionIdSpec) -> Result<FrictionId, DesignError> {
     let mut p = params.clone();
     p.web_attached = false;
     p.tension_0 = 0.0;
-    let mut plant = Plant::new(p.clone())?;
+    let mut plant = Plant::new(p.clone()).map_err(|rule| DesignError::parameter("plant", rule))?;
     plant.state = PlantState::at_rest(0.0);
     run_series(
         spec,
         p.K_u,
         p.omega_eps,
         |u, dt| {
-            plant.advance(u, 0.0, dt).map_err(|e| e.to_string())?;
+            plant.advance(u, 0.0, dt).map_err(DesignError::simulation("friction identification"))?;
             Ok(plant.state.omega_u)
         },
         "rust-plant".into(),
@@ -141,22 +143,26 @@ pub fn identify_plant(params: &PlantParams, spec: &FrictionIdSpec) -> Result<Fri
 /// Identification through `WebPlant.fmu`: every row of the plant's parameter table that the FMU
 /// exposes as a parameter of the same name is set from `params`, with its type (so the "true"
 /// values are known), then `web_attached = false`.
-pub fn identify_fmu(fmu: &Path, params: &PlantParams, spec: &FrictionIdSpec) -> Result<FrictionId, String> {
+pub fn identify_fmu(fmu: &Path, params: &PlantParams, spec: &FrictionIdSpec) -> Result<FrictionId, DesignError> {
     use fmi::fmi2::import::Fmi2Import;
     use fmi::fmi2::instance::{CoSimulation, Common};
     use fmi::traits::FmiImport;
 
-    let imp: Fmi2Import = fmi::import::from_path(fmu).map_err(|e| format!("cannot import {}: {e}", fmu.display()))?;
+    let fail = |what: &str, e: &dyn std::fmt::Display| DesignError::Fmu {
+        fmu: fmu.to_path_buf(),
+        what: what.into(),
+        reason: e.to_string(),
+    };
+    let imp: Fmi2Import = fmi::import::from_path(fmu).map_err(|e| fail("import", &e))?;
     let md = imp.model_description();
-    let vr = |name: &str| -> Result<u32, String> {
+    let vr = |name: &str| -> Result<u32, DesignError> {
         md.model_variable_by_name(name)
             .map(|v| v.value_reference)
-            .map_err(|e| format!("{}: no variable `{name}`: {e}", fmu.display()))
+            .map_err(|e| fail(&format!("no variable `{name}`"), &e))
     };
-    let mut inst =
-        imp.instantiate_cs("friction_id", false, false).map_err(|e| format!("instantiate {}: {e}", fmu.display()))?;
-    let ok = |what: &str, r: Result<_, fmi::fmi2::Fmi2Error>| -> Result<(), String> {
-        r.map(|_| ()).map_err(|e| format!("{}: {what} failed: {e}", fmu.display()))
+    let mut inst = imp.instantiate_cs("friction_id", false, false).map_err(|e| fail("fmi2Instantiate", &e))?;
+    let ok = |what: &str, r: Result<_, fmi::fmi2::Fmi2Error>| -> Result<(), DesignError> {
+        r.map(|_| ()).map_err(|e| fail(what, &e))
     };
 
     // plant parameters by name
@@ -182,7 +188,7 @@ pub fn identify_fmu(fmu: &Path, params: &PlantParams, spec: &FrictionIdSpec) -> 
     ok("exit_initialization_mode", inst.exit_initialization_mode())?;
     let (vr_uu, vr_ur, vr_wu) = (vr("u_u")?, vr("u_r")?, vr("omega_u")?);
     let mut time = 0.0;
-    let mut step = |u: f64, dt: f64| -> Result<f64, String> {
+    let mut step = |u: f64, dt: f64| -> Result<f64, DesignError> {
         ok("set u_u", inst.set_real(&[vr_uu, vr_ur], &[u, 0.0]))?;
         ok("do_step", inst.do_step(time, dt, true))?;
         time += dt;
@@ -205,5 +211,10 @@ mod tests {
         let t: Vec<f64> = w.iter().map(|x| 0.03 + 5e-4 * x).collect();
         let (b, c, r) = fit_line(&w, &t).unwrap();
         assert!((b - 5e-4).abs() < 1e-15 && (c - 0.03).abs() < 1e-14 && r < 1e-14);
+        let e = fit_line(&[10.0, 10.0], &[0.1, 0.2]).unwrap_err();
+        assert_eq!(e, DesignError::infeasible("friction fit", "all steady speeds are equal"));
+        assert!(
+            matches!(fit_line(&[1.0], &[0.1]), Err(DesignError::Infeasible { subject, .. }) if subject == "friction fit")
+        );
     }
 }

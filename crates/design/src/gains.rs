@@ -2,6 +2,7 @@
 
 use super::params::{LoopSpec, ObserverSpec};
 use super::tf::{logspace, Tf};
+use crate::error::DesignError;
 use nalgebra::Complex;
 use serde::Serialize;
 use webtension::plant::PlantParams;
@@ -48,7 +49,7 @@ fn unwrapped_phase(g: &Tf, w: &[f64]) -> Vec<f64> {
 
 /// Design `K_p + K_i/s` so that the loop has phase margin φ_m at ω₁, where
 /// `∠G(jω₁) = −180° + φ_m + lag`: `K_p = cos(lag)/|G|`, `K_i = ω₁ sin(lag)/|G|`.
-pub fn design_pi(g: &Tf, spec: &LoopSpec, name: &str) -> Result<PiDesign, String> {
+pub fn design_pi(g: &Tf, spec: &LoopSpec, name: &str) -> Result<PiDesign, DesignError> {
     let lag = spec.pi_lag_deg;
     let target = -180.0 + spec.phase_margin_deg + lag;
     let w = logspace(1e-4, 1e7, 22_001);
@@ -107,9 +108,12 @@ pub fn design_pi(g: &Tf, spec: &LoopSpec, name: &str) -> Result<PiDesign, String
                 )
             }
             None => {
-                return Err(format!(
-                    "{name}: no frequency has the required phase {target:.2}° (plant phase range \
-                     [{pmin:.2}°, {pmax:.2}°]) and no fallback_omega is set"
+                return Err(DesignError::infeasible(
+                    name,
+                    format!(
+                        "no frequency has the required phase {target:.2}° (plant phase range \
+                         [{pmin:.2}°, {pmax:.2}°]) and no fallback_omega is set"
+                    ),
                 ))
             }
         }
@@ -117,7 +121,7 @@ pub fn design_pi(g: &Tf, spec: &LoopSpec, name: &str) -> Result<PiDesign, String
     let z = g.eval_jw(omega_1);
     let mag = z.norm();
     if !(mag.is_finite() && mag > 0.0) {
-        return Err(format!("{name}: |G(jω₁)| = {mag} at ω₁ = {omega_1}"));
+        return Err(DesignError::infeasible(name, format!("|G(jω₁)| = {mag} at ω₁ = {omega_1}")));
     }
     let phase = unwrapped_phase(g, &[1e-4, omega_1])[1];
     let l = lag.to_radians();
@@ -154,13 +158,13 @@ pub struct ObserverDesign {
 }
 
 /// docs/model.md §2: `τ_o = τ_ol/N`, `K_po = 2Ĵ/τ_o`, `K_io = Ĵ/(ζ τ_o)²`, `T_f = τ_o/a`.
-pub fn design_observer(p: &PlantParams, spec: &ObserverSpec) -> Result<ObserverDesign, String> {
+pub fn design_observer(p: &PlantParams, spec: &ObserverSpec) -> Result<ObserverDesign, DesignError> {
     let J = p.inertia_u(p.R_u0);
     let (tau_ol, src) = match spec.tau_ol {
         Some(t) => (t, "given".to_string()),
         None => {
             if p.b_u.is_nan() || p.b_u <= 0.0 {
-                return Err("observer: τ_ol = J_u/b_u needs b_u > 0; give observer.tau_ol".into());
+                return Err(DesignError::infeasible("observer", "τ_ol = J_u/b_u needs b_u > 0; give observer.tau_ol"));
             }
             (J / p.b_u, "J_u(R_u0)/b_u (mechanical time constant of the unwind roll)".to_string())
         }

@@ -19,6 +19,7 @@
 pub mod adaptation;
 pub mod analysis;
 pub mod cli;
+pub mod error;
 pub mod friction;
 pub mod gains;
 pub mod linear;
@@ -32,4 +33,5 @@ pub mod ssv;
 pub mod tf;
 
 pub use analysis::{design, Design};
+pub use error::DesignError;
 pub use params::DesignConfig;

@@ -10,6 +10,7 @@
 //! gains of docs/model.md §4); [`jacobian_exact`] is the exact one, which the numerical
 //! Jacobian of the plant's own right-hand side must match.
 
+use crate::error::DesignError;
 use nalgebra::{Matrix3, Matrix3x2};
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -30,10 +31,11 @@ pub struct OpPoint {
 }
 
 impl OpPoint {
-    pub fn new(p: &PlantParams, V_r: f64, R_u: f64, R_r: f64, tension: f64) -> Result<OpPoint, String> {
+    pub fn new(p: &PlantParams, V_r: f64, R_u: f64, R_r: f64, tension: f64) -> Result<OpPoint, DesignError> {
         if !(R_u > 0.0 && R_r > 0.0 && V_r.is_finite() && tension.is_finite()) {
-            return Err(format!(
-                "operating point needs R_u, R_r > 0 and finite V_r, t (got R_u={R_u}, R_r={R_r}, V_r={V_r}, t={tension})"
+            return Err(DesignError::infeasible(
+                "operating point",
+                format!("needs R_u, R_r > 0 and finite V_r, t (got R_u={R_u}, R_r={R_r}, V_r={V_r}, t={tension})"),
             ));
         }
         Ok(OpPoint { V_r, R_u, R_r, J_u: p.inertia_u(R_u), J_r: p.inertia_r(R_r), tension })
@@ -83,9 +85,9 @@ pub fn jacobian_exact(p: &PlantParams, op: &OpPoint) -> LinearModel {
 
 /// The steady state of the nonlinear plant at the operating point: the state (roll angles
 /// that give the radii, speeds with `dt/dt = 0`) and the voltages that balance both rolls.
-pub fn equilibrium(p: &PlantParams, op: &OpPoint) -> Result<(PlantState, f64, f64), String> {
+pub fn equilibrium(p: &PlantParams, op: &OpPoint) -> Result<(PlantState, f64, f64), DesignError> {
     if p.h.is_nan() || p.h <= 0.0 {
-        return Err("equilibrium needs web thickness h > 0 to place the radii".into());
+        return Err(DesignError::infeasible("equilibrium", "needs web thickness h > 0 to place the radii"));
     }
     let omega_r = op.V_r / op.R_r;
     let omega_u = op.V_r * (1.0 - op.tension / (p.K * p.L)) / op.R_u;
@@ -105,14 +107,17 @@ pub type NumericalJacobian = (Matrix3<f64>, Matrix3x2<f64>, [f64; 3]);
 /// Central-difference Jacobian of the plant's own right-hand side
 /// ([`Plant::derivatives`]) with respect to (t, ω_u, ω_r) and (u_u, u_r), at the
 /// equilibrium of `op`. Returns (A, B, the residual derivative at the equilibrium).
-pub fn numerical_jacobian(p: &PlantParams, op: &OpPoint) -> Result<NumericalJacobian, String> {
-    let plant = Plant::new(p.clone())?;
+pub fn numerical_jacobian(p: &PlantParams, op: &OpPoint) -> Result<NumericalJacobian, DesignError> {
+    let plant = Plant::new(p.clone()).map_err(|rule| DesignError::parameter("plant", rule))?;
     let (s0, u_u, u_r) = equilibrium(p, op)?;
     if s0.omega_u.abs() <= 100.0 * p.omega_eps || s0.omega_r.abs() <= 100.0 * p.omega_eps {
-        return Err("numerical Jacobian needs both rolls slipping (|ω| well above omega_eps)".into());
+        return Err(DesignError::infeasible(
+            "numerical Jacobian",
+            "needs both rolls slipping (|ω| well above omega_eps)",
+        ));
     }
-    let f = |s: &PlantState, uu: f64, ur: f64| -> Result<[f64; 3], String> {
-        let d = plant.derivatives(s, uu, ur).map_err(|e| e.to_string())?;
+    let f = |s: &PlantState, uu: f64, ur: f64| -> Result<[f64; 3], DesignError> {
+        let d = plant.derivatives(s, uu, ur).map_err(DesignError::simulation("linearisation"))?;
         Ok([d[0], d[1], d[2]])
     };
     let f0 = f(&s0, u_u, u_r)?;

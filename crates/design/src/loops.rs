@@ -3,6 +3,7 @@
 use super::linear::LinearModel;
 use super::poly::Poly;
 use super::tf::Tf;
+use crate::error::DesignError;
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
 use webtension::plant::PlantParams;
@@ -19,7 +20,7 @@ pub struct PiGains {
 }
 
 /// `G_t(s) = Δt/Δu_u` with `Δω_r = 0` (the rewind speed change as a disturbance, Fig. 7).
-pub fn tension_plant(m: &LinearModel) -> Result<Tf, String> {
+pub fn tension_plant(m: &LinearModel) -> Result<Tf, DesignError> {
     // sub-system (Δt, Δω_u) driven by Δu_u
     let a = DMatrix::from_row_slice(2, 2, &[m.A[(0, 0)], m.A[(0, 1)], m.A[(1, 0)], m.A[(1, 1)]]);
     let b = DVector::from_vec(vec![m.B[(0, 0)], m.B[(1, 0)]]);
@@ -28,7 +29,7 @@ pub fn tension_plant(m: &LinearModel) -> Result<Tf, String> {
 }
 
 /// `G_s(s) = Δω_r/Δu_r` with `Δω_u = 0` (Fig. 8).
-pub fn speed_plant(m: &LinearModel) -> Result<Tf, String> {
+pub fn speed_plant(m: &LinearModel) -> Result<Tf, DesignError> {
     // sub-system (Δt, Δω_r) driven by Δu_r
     let a = DMatrix::from_row_slice(2, 2, &[m.A[(0, 0)], m.A[(0, 2)], m.A[(2, 0)], m.A[(2, 2)]]);
     let b = DVector::from_vec(vec![m.B[(0, 1)], m.B[(2, 1)]]);
@@ -37,7 +38,7 @@ pub fn speed_plant(m: &LinearModel) -> Result<Tf, String> {
 }
 
 /// (27) in the closed form of docs/model.md §3 (for checking [`tension_plant`]).
-pub fn tension_plant_formula(p: &PlantParams, m: &LinearModel) -> Result<Tf, String> {
+pub fn tension_plant_formula(p: &PlantParams, m: &LinearModel) -> Result<Tf, DesignError> {
     let o = &m.op;
     Tf::from_descending(
         &[p.K * p.K_u * p.L * o.R_u],
@@ -46,7 +47,7 @@ pub fn tension_plant_formula(p: &PlantParams, m: &LinearModel) -> Result<Tf, Str
 }
 
 /// (28) in the closed form of docs/model.md §3.
-pub fn speed_plant_formula(p: &PlantParams, m: &LinearModel) -> Result<Tf, String> {
+pub fn speed_plant_formula(p: &PlantParams, m: &LinearModel) -> Result<Tf, DesignError> {
     let o = &m.op;
     Tf::from_descending(
         &[p.K_r * p.L, p.K_r * o.V_r],
@@ -106,20 +107,20 @@ impl ClosedLoop {
     }
 
     /// Transfer function from input `i` to output `o`.
-    pub fn channel(&self, o: usize, i: usize) -> Result<Tf, String> {
+    pub fn channel(&self, o: usize, i: usize) -> Result<Tf, DesignError> {
         let b = self.B.column(i).into_owned();
         let c = self.C.row(o).transpose().into_owned();
         Tf::from_state_space(&self.A, &b, &c, 0.0)
     }
 
-    pub fn eigenvalues(&self) -> Result<Vec<Complex<f64>>, String> {
+    pub fn eigenvalues(&self) -> Result<Vec<Complex<f64>>, DesignError> {
         eigenvalues(&self.A)
     }
 }
 
 /// Eigenvalues of a square matrix, sorted by imaginary part (descending) then real part.
-pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, String> {
-    let mut v = webtension::numerics::eigenvalues(a).map_err(|e| format!("eigenvalues: {e}"))?;
+pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, DesignError> {
+    let mut v = webtension::numerics::eigenvalues(a).map_err(|e| DesignError::numerics(format!("eigenvalues: {e}")))?;
     sort_roots(&mut v);
     Ok(v)
 }

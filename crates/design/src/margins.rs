@@ -8,6 +8,7 @@
 //!   magnitude and the smallest stability margin.
 
 use super::tf::Tf;
+use crate::error::DesignError;
 use nalgebra::Complex;
 use serde::Serialize;
 
@@ -58,7 +59,7 @@ fn norm_sqr(p_re: &super::poly::Poly, p_im: &super::poly::Poly) -> super::poly::
 }
 
 /// Margins of the loop gain `l` (continuous-time SISO).
-pub fn margins(l: &Tf) -> Result<Margins, String> {
+pub fn margins(l: &Tf) -> Result<Margins, DesignError> {
     let (nr, ni) = l.num.split_jw();
     let (dr, di) = l.den.split_jw();
 

@@ -5,6 +5,7 @@
 //! silently as "default".
 
 use super::adaptation::AdaptationSpec;
+use crate::error::DesignError;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::path::Path;
@@ -148,7 +149,7 @@ impl Default for DesignConfig {
     }
 }
 
-fn merge(base: &mut Value, over: &Value, path: &str) -> Result<(), String> {
+fn merge(base: &mut Value, over: &Value, path: &str) -> Result<(), DesignError> {
     match (base, over) {
         (Value::Object(b), Value::Object(o)) => {
             for (k, v) in o {
@@ -161,7 +162,7 @@ fn merge(base: &mut Value, over: &Value, path: &str) -> Result<(), String> {
                             *slot = v.clone();
                         }
                     }
-                    None => return Err(format!("unknown parameter `{p}`")),
+                    None => return Err(DesignError::UnknownParameter(p)),
                 }
             }
             Ok(())
@@ -175,43 +176,47 @@ fn merge(base: &mut Value, over: &Value, path: &str) -> Result<(), String> {
 
 impl DesignConfig {
     /// Parse a parameter file's text over the defaults. `json` selects JSON, else TOML.
-    pub fn from_str_over_defaults(text: &str, json: bool) -> Result<DesignConfig, String> {
+    pub fn from_str_over_defaults(text: &str, json: bool) -> Result<DesignConfig, DesignError> {
         let over: Value = if json {
-            serde_json::from_str(text).map_err(|e| format!("parameter file (JSON): {e}"))?
+            serde_json::from_str(text)
+                .map_err(|e| DesignError::ParameterFile { format: Some("JSON"), reason: e.to_string() })?
         } else {
-            let t: toml::Value = toml::from_str(text).map_err(|e| format!("parameter file (TOML): {e}"))?;
-            serde_json::to_value(t).map_err(|e| format!("parameter file: {e}"))?
+            let t: toml::Value = toml::from_str(text)
+                .map_err(|e| DesignError::ParameterFile { format: Some("TOML"), reason: e.to_string() })?;
+            serde_json::to_value(t).map_err(|e| DesignError::ParameterFile { format: None, reason: e.to_string() })?
         };
-        let mut base = serde_json::to_value(DesignConfig::default()).map_err(|e| format!("defaults: {e}"))?;
+        let mut base = serde_json::to_value(DesignConfig::default())
+            .map_err(|e| DesignError::Serialize { what: "defaults", reason: e.to_string() })?;
         merge(&mut base, &over, "")?;
-        let cfg: DesignConfig = serde_json::from_value(base).map_err(|e| format!("parameter file: {e}"))?;
+        let cfg: DesignConfig = serde_json::from_value(base)
+            .map_err(|e| DesignError::ParameterFile { format: None, reason: e.to_string() })?;
         cfg.validate()?;
         Ok(cfg)
     }
 
     /// Read a `.toml` or `.json` parameter file.
-    pub fn from_file(path: &Path) -> Result<DesignConfig, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    pub fn from_file(path: &Path) -> Result<DesignConfig, DesignError> {
+        let text = std::fs::read_to_string(path).map_err(DesignError::io("read", path))?;
         let json = path.extension().map(|e| e.eq_ignore_ascii_case("json")).unwrap_or(false);
         DesignConfig::from_str_over_defaults(&text, json)
     }
 
-    pub fn validate(&self) -> Result<(), String> {
-        self.plant.validate()?;
-        let pos = |name: &str, v: f64| -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), DesignError> {
+        self.plant.validate().map_err(|rule| DesignError::parameter("plant", rule))?;
+        let pos = |name: &str, v: f64| -> Result<(), DesignError> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("`{name}` must be finite and > 0 (got {v})"))
+                Err(DesignError::parameter(name, format!("must be finite and > 0 (got {v})")))
             }
         };
         pos("tension_ref", self.tension_ref)?;
         pos("operating.V_r", self.operating.V_r)?;
         if let Some(r) = self.operating.R_u {
             if !(r > self.plant.R_core && r <= self.plant.R_u0) {
-                return Err(format!(
-                    "`operating.R_u` must be in (R_core, R_u0] = ({}, {}] m (got {r})",
-                    self.plant.R_core, self.plant.R_u0
+                return Err(DesignError::parameter(
+                    "operating.R_u",
+                    format!("must be in (R_core, R_u0] = ({}, {}] m (got {r})", self.plant.R_core, self.plant.R_u0),
                 ));
             }
         }
@@ -223,10 +228,16 @@ impl DesignConfig {
         }
         for (n, l) in [("tension_loop", &self.tension_loop), ("speed_loop", &self.speed_loop)] {
             if !(l.phase_margin_deg > 0.0 && l.phase_margin_deg < 180.0) {
-                return Err(format!("`{n}.phase_margin_deg` must be in (0, 180) (got {})", l.phase_margin_deg));
+                return Err(DesignError::parameter(
+                    format!("{n}.phase_margin_deg"),
+                    format!("must be in (0, 180) (got {})", l.phase_margin_deg),
+                ));
             }
             if !(l.pi_lag_deg > 0.0 && l.pi_lag_deg < 90.0) {
-                return Err(format!("`{n}.pi_lag_deg` must be in (0, 90) (got {})", l.pi_lag_deg));
+                return Err(DesignError::parameter(
+                    format!("{n}.pi_lag_deg"),
+                    format!("must be in (0, 90) (got {})", l.pi_lag_deg),
+                ));
             }
             if let Some(w) = l.fallback_omega {
                 pos(&format!("{n}.fallback_omega"), w)?;
@@ -242,16 +253,16 @@ impl DesignConfig {
         pos("startup.v_final", self.startup.profile.v_final)?;
         pos("startup.t_end", self.startup.t_end)?;
         if self.life_points < 2 {
-            return Err("`life_points` must be ≥ 2".into());
+            return Err(DesignError::parameter("life_points", "must be ≥ 2"));
         }
         if self.friction_id.voltages.len() < 2 {
-            return Err("`friction_id.voltages` needs at least two voltages".into());
+            return Err(DesignError::parameter("friction_id.voltages", "needs at least two voltages"));
         }
         pos("friction_id.settle_time", self.friction_id.settle_time)?;
         pos("friction_id.step", self.friction_id.step)?;
         pos("grid.w_min", self.grid.w_min)?;
         if self.grid.w_max.is_nan() || self.grid.w_max <= self.grid.w_min || self.grid.points < 2 {
-            return Err("`grid` needs w_max > w_min and points ≥ 2".into());
+            return Err(DesignError::parameter("grid", "needs w_max > w_min and points ≥ 2"));
         }
         Ok(())
     }
@@ -278,7 +289,11 @@ mod tests {
         assert_eq!(c.plant.K, PlantParams::default().K);
         assert_eq!(c.observer.N, 5.0);
         let e = DesignConfig::from_str_over_defaults("[plant]\nbu = 1e-3\n", false).unwrap_err();
-        assert!(e.contains("plant.bu"), "{e}");
+        assert_eq!(e, DesignError::UnknownParameter("plant.bu".into()));
+        let e = DesignConfig::from_str_over_defaults("[tension_loop]\nphase_margin_deg = 190.0\n", false).unwrap_err();
+        assert!(matches!(&e, DesignError::Parameter { name, .. } if name == "tension_loop.phase_margin_deg"), "{e:?}");
+        let e = DesignConfig::from_str_over_defaults("[plant\n", false).unwrap_err();
+        assert!(matches!(e, DesignError::ParameterFile { format: Some("TOML"), .. }), "{e:?}");
         let j = DesignConfig::from_str_over_defaults(r#"{"operating": {"V_r": 2.0}}"#, true).unwrap();
         assert_eq!(j.operating.V_r, 2.0);
     }

@@ -8,6 +8,7 @@
 use super::analysis::Design;
 use super::friction::FrictionId;
 use super::tf::FreqResponse;
+use crate::error::DesignError;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -19,9 +20,9 @@ const FONT_CANDIDATES: &[&str] = &[
     "/usr/local/share/fonts/DejaVuSans.ttf",
 ];
 
-static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+static FONT: OnceLock<Result<(), DesignError>> = OnceLock::new();
 
-fn ensure_font() -> Result<(), String> {
+fn ensure_font() -> Result<(), DesignError> {
     FONT.get_or_init(|| {
         let mut paths: Vec<PathBuf> = Vec::new();
         if let Ok(p) = std::env::var("WEBTENSION_FONT") {
@@ -32,20 +33,20 @@ fn ensure_font() -> Result<(), String> {
             if let Ok(bytes) = std::fs::read(p) {
                 let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
                 return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-                    .map_err(|_| format!("{} is not a usable TTF font", p.display()));
+                    .map_err(|_| DesignError::Font(format!("{} is not a usable TTF font", p.display())));
             }
         }
-        Err(format!(
+        Err(DesignError::Font(format!(
             "no DejaVuSans.ttf found (install the Debian package fonts-dejavu-core or set \
              WEBTENSION_FONT); looked in {}",
             paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-        ))
+        )))
     })
     .clone()
 }
 
-fn e<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> String + '_ {
-    move |err| format!("plot {what}: {err:?}")
+fn e<E: std::fmt::Debug>(title: &str) -> impl Fn(E) -> DesignError + '_ {
+    move |err| DesignError::Plot { title: title.into(), reason: format!("{err:?}") }
 }
 
 const COLORS: [RGBColor; 4] =
@@ -59,7 +60,7 @@ pub struct Curve<'a> {
 
 /// Bode plot (magnitude in dB over phase in degrees) of one or more responses, with optional
 /// vertical markers (rad/s, label).
-pub fn bode_png(path: &Path, title: &str, curves: &[Curve], markers: &[(f64, String)]) -> Result<(), String> {
+pub fn bode_png(path: &Path, title: &str, curves: &[Curve], markers: &[(f64, String)]) -> Result<(), DesignError> {
     ensure_font()?;
     let root = BitMapBackend::new(path, (1000, 800)).into_drawing_area();
     root.fill(&WHITE).map_err(e(title))?;
@@ -156,7 +157,7 @@ pub fn xy_png(
     y_desc: &str,
     series: &[(String, Vec<(f64, f64)>)],
     points_only: &[bool],
-) -> Result<(), String> {
+) -> Result<(), DesignError> {
     ensure_font()?;
     let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(e(title))?;
@@ -167,7 +168,7 @@ pub fn xy_png(
     let (y0, y1) =
         (ys.iter().copied().fold(f64::INFINITY, f64::min), ys.iter().copied().fold(f64::NEG_INFINITY, f64::max));
     if !(x0.is_finite() && x1.is_finite() && y0.is_finite() && y1.is_finite()) {
-        return Err(format!("plot {title}: no finite data"));
+        return Err(DesignError::Plot { title: title.into(), reason: "no finite data".into() });
     }
     let px = 0.05 * (x1 - x0).max(1e-12);
     let py = 0.08 * (y1 - y0).max(1e-12 * y1.abs().max(1e-12));
@@ -204,8 +205,8 @@ pub fn xy_png(
 }
 
 /// Write every plot of the design into `dir`; returns the files written.
-pub fn write_all(dir: &Path, d: &Design, friction: Option<&FrictionId>) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|err| format!("cannot create {}: {err}", dir.display()))?;
+pub fn write_all(dir: &Path, d: &Design, friction: Option<&FrictionId>) -> Result<Vec<PathBuf>, DesignError> {
+    std::fs::create_dir_all(dir).map_err(DesignError::io("create", dir))?;
     let mut out = Vec::new();
     let m = &d.mimo;
 

@@ -3,6 +3,7 @@
 //! Coefficients are stored in **ascending** powers: `c[0] + c[1] x + c[2] x² + …`.
 //! (python-control and numpy use descending order; [`Poly::descending`] converts.)
 
+use crate::error::DesignError;
 use nalgebra::{Complex, DMatrix};
 
 /// A real polynomial, ascending coefficients, trailing (highest-power) zeros trimmed.
@@ -139,9 +140,9 @@ impl Poly {
 
     /// All complex roots (eigenvalues of the companion matrix of a scaled polynomial,
     /// each polished by Newton's method on the original polynomial).
-    pub fn roots(&self) -> Result<Vec<Complex<f64>>, String> {
+    pub fn roots(&self) -> Result<Vec<Complex<f64>>, DesignError> {
         if self.is_zero() {
-            return Err("roots of the zero polynomial are undefined".into());
+            return Err(DesignError::numerics("roots of the zero polynomial are undefined"));
         }
         // roots at zero (trailing low-order zeros)
         let mut lo = 0;
@@ -183,7 +184,10 @@ impl Poly {
             Err(_) => {
                 let q = Poly::new(scaled.clone());
                 aberth(&q).ok_or_else(|| {
-                    format!("root finding did not converge for the polynomial (ascending) {:?}", self.c)
+                    DesignError::numerics(format!(
+                        "root finding did not converge for the polynomial (ascending) {:?}",
+                        self.c
+                    ))
                 })?
             }
         };
@@ -213,7 +217,7 @@ impl Poly {
 
     /// Real roots `x ≥ lo` (roots whose imaginary part is negligible), sorted ascending,
     /// each refined by bisection/Newton on the real line.
-    pub fn real_roots(&self, lo: f64) -> Result<Vec<f64>, String> {
+    pub fn real_roots(&self, lo: f64) -> Result<Vec<f64>, DesignError> {
         let mut v: Vec<f64> = self
             .roots()?
             .into_iter()

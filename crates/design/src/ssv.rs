@@ -12,6 +12,7 @@ use super::analysis::Design;
 use super::gains::ObserverDesign;
 use super::loops::PiGains;
 use super::params::DesignConfig;
+use crate::error::DesignError;
 use webtension::control::ControllerParams;
 use webtension::params::{ParamSet, Scalar};
 
@@ -72,8 +73,8 @@ fn esc(s: &str) -> String {
 }
 
 /// The `.ssv` document for a set of controller parameters.
-pub fn ssv_document(name: &str, c: &ControllerParams) -> Result<String, String> {
-    c.validate().map_err(|e| format!("designed controller parameters are invalid: {e}"))?;
+pub fn ssv_document(name: &str, c: &ControllerParams) -> Result<String, DesignError> {
+    c.validate().map_err(DesignError::InvalidController)?;
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     s.push_str(&format!(
@@ -96,20 +97,29 @@ pub fn ssv_document(name: &str, c: &ControllerParams) -> Result<String, String> 
 
 /// Parse the parameters of an `.ssv` written by [`ssv_document`] (name → value as f64; Booleans
 /// as 0/1). A small reader for tests and tools, not a general XML parser.
-pub fn read_ssv_values(text: &str) -> Result<Vec<(String, f64)>, String> {
+pub fn read_ssv_values(text: &str) -> Result<Vec<(String, f64)>, DesignError> {
     let mut out = Vec::new();
     for line in text.lines() {
         let l = line.trim();
         if !l.starts_with("<ssv:Parameter name=") {
             continue;
         }
-        let name = l.split('"').nth(1).ok_or_else(|| format!("bad parameter line: {l}"))?.to_string();
-        let value =
-            l.split("value=\"").nth(1).and_then(|r| r.split('"').next()).ok_or_else(|| format!("no value: {l}"))?;
+        let name = l
+            .split('"')
+            .nth(1)
+            .ok_or_else(|| DesignError::SsvLine { line: l.into(), reason: "bad parameter line".into() })?
+            .to_string();
+        let value = l
+            .split("value=\"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .ok_or_else(|| DesignError::SsvLine { line: l.into(), reason: "no value".into() })?;
         let x = match value {
             "true" => 1.0,
             "false" => 0.0,
-            v => v.parse::<f64>().map_err(|e| format!("{name}: {e}"))?,
+            v => {
+                v.parse::<f64>().map_err(|e| DesignError::SsvLine { line: l.into(), reason: format!("{name}: {e}") })?
+            }
         };
         out.push((name, x));
     }

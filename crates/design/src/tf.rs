@@ -1,6 +1,7 @@
 //! SISO continuous-time transfer functions and their frequency responses, as values.
 
 use super::poly::Poly;
+use crate::error::DesignError;
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::Serialize;
 
@@ -27,15 +28,15 @@ pub struct FreqResponse {
 }
 
 impl Tf {
-    pub fn new(num: Poly, den: Poly) -> Result<Tf, String> {
+    pub fn new(num: Poly, den: Poly) -> Result<Tf, DesignError> {
         if den.is_zero() {
-            return Err("transfer function with zero denominator".into());
+            return Err(DesignError::numerics("transfer function with zero denominator"));
         }
         Ok(Tf { num, den })
     }
 
     /// From descending coefficients (python-control order).
-    pub fn from_descending(num: &[f64], den: &[f64]) -> Result<Tf, String> {
+    pub fn from_descending(num: &[f64], den: &[f64]) -> Result<Tf, DesignError> {
         Tf::new(Poly::from_descending(num), Poly::from_descending(den))
     }
 
@@ -61,11 +62,11 @@ impl Tf {
         Tf { num: self.num.clone(), den: self.den.add(&self.num) }
     }
 
-    pub fn poles(&self) -> Result<Vec<Complex<f64>>, String> {
+    pub fn poles(&self) -> Result<Vec<Complex<f64>>, DesignError> {
         self.den.roots()
     }
 
-    pub fn zeros(&self) -> Result<Vec<Complex<f64>>, String> {
+    pub fn zeros(&self) -> Result<Vec<Complex<f64>>, DesignError> {
         if self.num.is_zero() {
             return Ok(vec![]);
         }
@@ -85,10 +86,10 @@ impl Tf {
 
     /// Transfer function `c (sI − A)⁻¹ b + d` of a SISO channel of a state-space model,
     /// by the Faddeev–LeVerrier recursion (characteristic polynomial and adjugate together).
-    pub fn from_state_space(a: &DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>, d: f64) -> Result<Tf, String> {
+    pub fn from_state_space(a: &DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>, d: f64) -> Result<Tf, DesignError> {
         let n = a.nrows();
         if a.ncols() != n || b.len() != n || c.len() != n {
-            return Err("state-space dimensions do not agree".into());
+            return Err(DesignError::numerics("state-space dimensions do not agree"));
         }
         // det(sI − A) = s^n + a1 s^{n-1} + … + an ; adj(sI − A) = Σ_k M_k s^{n-1-k}
         let mut m = DMatrix::<f64>::identity(n, n);
@@ -160,14 +161,14 @@ pub fn logspace(w_min: f64, w_max: f64, n: usize) -> Vec<f64> {
 
 /// Complex frequency response of a state-space channel by direct solve of `(jωI − A) x = b`
 /// (an independent check of [`Tf::from_state_space`]).
-pub fn ss_response(a: &DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>, w: f64) -> Result<Complex<f64>, String> {
+pub fn ss_response(a: &DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>, w: f64) -> Result<Complex<f64>, DesignError> {
     let n = a.nrows();
     let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
         let diag = if i == j { Complex::new(0.0, w) } else { Complex::new(0.0, 0.0) };
         diag - Complex::new(a[(i, j)], 0.0)
     });
     let bc = DVector::<Complex<f64>>::from_fn(n, |i, _| Complex::new(b[i], 0.0));
-    let x = m.lu().solve(&bc).ok_or_else(|| format!("jωI − A is singular at ω = {w} rad/s"))?;
+    let x = m.lu().solve(&bc).ok_or_else(|| DesignError::numerics(format!("jωI − A is singular at ω = {w} rad/s")))?;
     Ok((0..n).map(|i| x[i] * c[i]).sum())
 }
 
