@@ -114,10 +114,11 @@ def cmd_run(args):
     if row["status"] != "ok":
         print(f"webtension-cosim run: run {run['run_id']} failed: {row['error']}", file=sys.stderr)
         return 1
-    if args.out:
+    if args.out and trajectory is not None:
         result = structured(*trajectory)
-        _write_trajectory(result, list(result.dtype.names[1:]), args.out)
-        print(f"wrote {args.out}: {len(result)} rows, time + {len(result.dtype.names) - 1} columns")
+        names = list(result.dtype.names or ())[1:]
+        _write_trajectory(result, names, args.out)
+        print(f"wrote {args.out}: {len(result)} rows, time + {len(names)} columns")
     print(f"run {run['run_id']}: {study.case}" + "".join(f", {k}={v!r}" for k, v in run["values"].items()))
     for name in COLUMNS:
         x, unit = row[name], UNITS[name]
@@ -134,7 +135,7 @@ def _write_trajectory(result, names, out):
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        pq.write_table(pa.table({n: np.ascontiguousarray(result[n]) for n in cols}), out)
+        pq.write_table(pa.table({n: pa.array(np.ascontiguousarray(result[n])) for n in cols}), out)
     elif out.suffix == ".csv":
         import numpy as np
 

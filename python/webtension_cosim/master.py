@@ -51,6 +51,14 @@ def _vrs(values: Sequence[int]):
     return (fmi2ValueReference * max(1, len(values)))(*values)
 
 
+def _address(function) -> int:
+    """The address of a function of a loaded library (for a ctypes prototype of it)."""
+    address = ctypes.cast(function, ctypes.c_void_p).value
+    if address is None:
+        raise MasterError(f"{function}: a null function pointer")
+    return address
+
+
 class Component:
     """One FMU instance: FMPy's slave, its variables by name, the last messages it logged."""
 
@@ -97,9 +105,9 @@ class Component:
         self.initialized = False
         dll = self.slave.dll
         self.c = self.slave.component.value if hasattr(self.slave.component, "value") else self.slave.component
-        self.get_real = _GET_REAL(ctypes.cast(dll.fmi2GetReal, ctypes.c_void_p).value)
-        self.set_real = _SET_REAL(ctypes.cast(dll.fmi2SetReal, ctypes.c_void_p).value)
-        self.do_step = _DO_STEP(ctypes.cast(dll.fmi2DoStep, ctypes.c_void_p).value)
+        self.get_real = _GET_REAL(_address(dll.fmi2GetReal))
+        self.set_real = _SET_REAL(_address(dll.fmi2SetReal))
+        self.do_step = _DO_STEP(_address(dll.fmi2DoStep))
 
     def last_message(self) -> str:
         """The FMU's last warning or error message, if any."""
@@ -226,7 +234,7 @@ class System:
         a conversion to SI; ``no_feedthrough`` instances' outputs are taken as free of inputs."""
         spec = _core.couple(
             [(n, str(p)) for n, p in fmus.items()],
-            [tuple(c) for c in connections],
+            [(src, dst) for src, dst in connections],
             [(inst, [(a, tuple(t)) for a, t in al.items()]) for inst, al in (aliases or {}).items()],
             list(no_feedthrough),
         )
@@ -470,17 +478,17 @@ class System:
         for name, comp in self.components.items():
             if not comp.model_description.coSimulation.canGetAndSetFMUstate:
                 raise MasterError(f"{name} cannot get and set its FMU state")
-            states[name] = comp.slave.getFMUstate()
+            states[name] = comp._live().getFMUstate()
         return {"time": self.time, "clock": self._clock, "fmu": states}
 
     def set_state(self, state):
         for name, s in state["fmu"].items():
-            self.components[name].slave.setFMUstate(s)
+            self.components[name]._live().setFMUstate(s)
         self.time, self._clock = state["time"], state["clock"]
 
     def free_state(self, state):
         for name, s in state["fmu"].items():
-            self.components[name].slave.freeFMUstate(s)
+            self.components[name]._live().freeFMUstate(s)
 
     # ------------------------------------------------------------------ misc
     def get(self, name: str):
