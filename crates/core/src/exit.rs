@@ -20,6 +20,9 @@ pub enum CommandError {
     /// A coupled run that failed: an FMU's call, with its own message (exit status 1).
     #[error(transparent)]
     Run(#[from] crate::system::RunError),
+    /// A run refused while setting it up: an option, the SSP, an FMU, the wiring (exit status 2).
+    #[error(transparent)]
+    Setup(#[from] crate::setup::SetupError),
     /// A study refused before any run (exit status 2).
     #[error(transparent)]
     Study(#[from] crate::study::StudyError),
@@ -29,7 +32,7 @@ impl CommandError {
     /// The exit status of the rule above.
     pub fn exit_status(&self) -> u8 {
         match self {
-            CommandError::Refused(_) | CommandError::Study(_) => 2,
+            CommandError::Refused(_) | CommandError::Setup(_) | CommandError::Study(_) => 2,
             CommandError::Failed(_) | CommandError::Run(_) => 1,
         }
     }

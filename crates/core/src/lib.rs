@@ -25,6 +25,11 @@
 
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
+// The error enums carry the names and values at fault (several Strings per variant): a
+// refusal or a failed run builds one once. The step loop's own error, RunError, stays under
+// the lint's 128 bytes; the larger ones (a study's problems, the set-up of a run) are
+// returned only while a run is prepared.
+#![allow(clippy::result_large_err)]
 
 pub mod cache;
 pub mod contract;

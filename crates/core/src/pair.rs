@@ -15,7 +15,7 @@ use crate::md::ModelDescription;
 use crate::metrics::Profile;
 use crate::spec::SystemSpec;
 use crate::study::{self, Run, Val, Values};
-use crate::system::{Component, Conversion, Link, System, Value};
+use crate::system::{Component, Conversion, Link, RunError, System, Value};
 use crate::system_data;
 use std::path::{Path, PathBuf};
 
@@ -76,9 +76,9 @@ pub enum PairError {
     /// or its FMU or mapping file cannot be read.
     #[error(transparent)]
     Contract(#[from] ContractError),
-    /// An FMU that cannot be opened (its message).
-    #[error("{0}")]
-    Fmu(String),
+    /// An FMU that cannot be opened.
+    #[error(transparent)]
+    Fmu(#[from] RunError),
 }
 
 impl Pair {
@@ -92,13 +92,12 @@ impl Pair {
         assume_no_feedthrough: bool,
     ) -> Result<(Pair, Report), PairError> {
         let (coupling, report) = contract::couple(plant, map, assume_no_feedthrough)?;
-        let pair = Pair::open(plant, controller, coupling.master_aliases(), coupling.no_feedthrough)
-            .map_err(PairError::Fmu)?;
+        let pair = Pair::open(plant, controller, coupling.master_aliases(), coupling.no_feedthrough)?;
         Ok((pair, report))
     }
 
     /// The pair of these FMUs (their model descriptions read from the extraction cache).
-    pub fn open(plant: &Path, controller: &Path, coupling: Aliases, no_feedthrough: bool) -> Result<Pair, String> {
+    pub fn open(plant: &Path, controller: &Path, coupling: Aliases, no_feedthrough: bool) -> Result<Pair, RunError> {
         let plant_md = contract::view(&Component::open("plant", plant)?.md, &coupling);
         let controller_md = Component::open("controller", controller)?.md;
         Ok(Pair {
@@ -113,7 +112,7 @@ impl Pair {
 
     /// The components and connections of the pair (the plant's ends of a mapped plant are the
     /// model's variables, with the conversion from and to the contract's units).
-    fn parts(&self) -> Result<(Vec<Component>, Vec<Link>), String> {
+    fn parts(&self) -> Result<(Vec<Component>, Vec<Link>), RunError> {
         let mut plant = Component::open("plant", &self.plant)?;
         plant.no_feedthrough = self.no_feedthrough;
         plant.aliases = self.coupling.clone();
@@ -142,7 +141,7 @@ impl Pair {
     }
 
     /// The coupled system, ready to initialise, recording `record`.
-    pub fn system(&self, record: &[String]) -> Result<System, String> {
+    pub fn system(&self, record: &[String]) -> Result<System, RunError> {
         let (components, links) = self.parts()?;
         let mut sys = System::new(components, links)?;
         sys.prepare(record)?;
@@ -243,7 +242,13 @@ impl Pair {
 
     /// One run as data: `run` of a study of `case`, on the grid `t0 + k step` to `stop`,
     /// recording `record`.
-    pub fn spec(&self, case: &str, run: &Run, record: &[String], times: (f64, f64, f64)) -> Result<SystemSpec, String> {
+    pub fn spec(
+        &self,
+        case: &str,
+        run: &Run,
+        record: &[String],
+        times: (f64, f64, f64),
+    ) -> Result<SystemSpec, RunError> {
         let (components, links) = self.parts()?;
         let sys = System::new(components, links)?;
         SystemSpec::of_system(&sys, self.fmu_starts(&self.starts(case, run)), record, times)

@@ -2,7 +2,7 @@
 
 use super::exit::CommandError;
 use super::output;
-use super::setup::{self, Options};
+use super::setup::{self, Options, SetupError};
 use super::units;
 use clap::Args;
 use std::path::PathBuf;
@@ -75,7 +75,7 @@ pub fn seconds(flag: &str, text: &str) -> Result<f64, crate::study::StudyProblem
 
 impl RunArgs {
     /// The system options of these arguments.
-    pub fn options(&self) -> Result<Options, String> {
+    pub fn options(&self) -> Result<Options, SetupError> {
         let fmus = self
             .fmus
             .iter()
@@ -85,7 +85,11 @@ impl RunArgs {
         let sets = self.sets.iter().map(|s| setup::split_eq("--set", s)).collect::<Result<_, _>>()?;
         if let Some(p) = &self.system {
             if !p.exists() {
-                return Err(format!("{}: no such file", p.display()));
+                return Err(SetupError::BadOption {
+                    option: "--system",
+                    value: p.display().to_string(),
+                    reason: "no such file".into(),
+                });
             }
         }
         Ok(Options {
@@ -103,8 +107,8 @@ impl RunArgs {
 
 /// Runs `webtension run`.
 pub fn run(args: &RunArgs) -> Result<(), CommandError> {
-    use CommandError::{Failed, Refused};
-    let (mut p, stop, step, record) = prepare(args).map_err(Refused)?;
+    use CommandError::Failed;
+    let (mut p, stop, step, record) = prepare(args)?;
     let order: Vec<&str> = p.system.order.iter().map(|&i| p.system.components[i].name.as_str()).collect();
     let order = order.join(" -> ");
     let t0 = std::time::Instant::now();
@@ -144,25 +148,42 @@ pub fn run(args: &RunArgs) -> Result<(), CommandError> {
 }
 
 /// Everything `run` checks and sets up before the first FMU call: a problem here is a refusal.
-fn prepare(args: &RunArgs) -> Result<(setup::Prepared, f64, f64, Vec<String>), String> {
+fn prepare(args: &RunArgs) -> Result<(setup::Prepared, f64, f64, Vec<String>), SetupError> {
     let stop = args.stop.as_deref().map(|s| seconds("--stop", s)).transpose()?;
     let step = args.step.as_deref().map(|s| seconds("--step", s)).transpose()?;
     if let Some(out) = &args.out {
         match out.extension().and_then(|e| e.to_str()) {
             Some("csv" | "parquet") => {}
-            _ => return Err(format!("--out {}: give a .csv or a .parquet file", out.display())),
+            _ => {
+                return Err(SetupError::BadOption {
+                    option: "--out",
+                    value: out.display().to_string(),
+                    reason: "give a .csv or a .parquet file".into(),
+                })
+            }
         }
     }
     let opts = args.options()?;
     let mut p = setup::prepare(&opts)?;
-    let stop = stop.or(p.stop_time).ok_or("no stop time: give --stop (the SSP has no DefaultExperiment stopTime)")?;
-    let step =
-        step.or(p.step_size).ok_or("no communication step: give --step (the SSP has no fixed-step annotation)")?;
+    let stop = stop
+        .or(p.stop_time)
+        .ok_or(SetupError::Missing("no stop time: give --stop (the SSP has no DefaultExperiment stopTime)"))?;
+    let step = step
+        .or(p.step_size)
+        .ok_or(SetupError::Missing("no communication step: give --step (the SSP has no fixed-step annotation)"))?;
     if step.is_nan() || step <= 0.0 {
-        return Err(format!("--step {step} s: must be positive"));
+        return Err(SetupError::BadOption {
+            option: "--step",
+            value: format!("{step} s"),
+            reason: "must be positive".into(),
+        });
     }
     if stop < p.start_time {
-        return Err(format!("--stop {stop} s: before the start time {} s", p.start_time));
+        return Err(SetupError::BadOption {
+            option: "--stop",
+            value: format!("{stop} s"),
+            reason: format!("before the start time {} s", p.start_time),
+        });
     }
     let record: Vec<String> = match &args.record {
         Some(r) => r.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect(),

@@ -2,11 +2,228 @@
 //! [`System`] with its start values: every problem is found here, before any FMU runs.
 
 use super::md::{ModelDescription, VarType, Variable};
-use super::ssp::{Archive, ParamValue, SystemStructure, Transformation};
-use super::system::{Component, Conversion, Link, System, Value};
-use super::units::{self, Unit};
+use super::ssp::{Archive, ParamValue, SspError, SystemStructure, Transformation};
+use super::system::{Component, Conversion, Link, RunError, System, Value};
+use super::units::{self, Unit, UnitError};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+
+/// Why the system of a run cannot be set up from its SSP and options: each variant names the
+/// option, component, variable or connection at fault.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SetupError {
+    /// The SSP archive or one of its files.
+    #[error(transparent)]
+    Ssp(#[from] SspError),
+    /// An FMU that cannot be opened, a variable it does not have, a wiring the system refuses.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The plant does not meet the contract through its mapping file.
+    #[error(transparent)]
+    Contract(#[from] super::contract::ContractError),
+    /// A time option that is not a time.
+    #[error(transparent)]
+    Time(#[from] super::study::StudyProblem),
+    /// An option with a value the command cannot use.
+    #[error("{option} {value}: {reason}")]
+    BadOption {
+        /// The option.
+        option: &'static str,
+        /// Its value as given.
+        value: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Something the command needs that neither the options nor the SSP give.
+    #[error("{0}")]
+    Missing(&'static str),
+    /// A library given with `--preload` that cannot be loaded.
+    #[error("{0}")]
+    Preload(String),
+    /// A problem at one place: a connection, an option's item, a component's parameter.
+    #[error("{place}: {source}")]
+    At {
+        /// "connection a.x -> b.y", "--set plant.C_u", "plant: parameter", ...
+        place: String,
+        /// The problem there.
+        source: Box<SetupError>,
+    },
+    /// An option's item that is not `NAME=VALUE`.
+    #[error("{option} {item:?}: expected NAME=VALUE")]
+    NotAPair {
+        /// The option.
+        option: &'static str,
+        /// The item as given.
+        item: String,
+    },
+    /// `--variant` without an SSP.
+    #[error("--variant needs an SSP")]
+    VariantWithoutSsp,
+    /// `--fmu NAME=...` for a component the SSP does not have.
+    #[error("--fmu {name}=...: the SSP has no component '{name}' (components: {known})")]
+    NoComponent {
+        /// The name given.
+        name: String,
+        /// The SSP's components, comma-separated.
+        known: String,
+    },
+    /// Neither an SSP nor `--fmu`.
+    #[error("no FMUs: give an SSP or --fmu NAME=PATH")]
+    NoFmus,
+    /// An FMU file that does not exist.
+    #[error("{instance}: {} does not exist", path.display())]
+    NoFile {
+        /// The instance.
+        instance: String,
+        /// The path given.
+        path: PathBuf,
+    },
+    /// `--map` without an instance `plant`.
+    #[error("--map {}: the mapping file is for the instance 'plant', and there is none (instances: {known})", path.display())]
+    MapWithoutPlant {
+        /// The mapping file.
+        path: PathBuf,
+        /// The instances, comma-separated.
+        known: String,
+    },
+    /// An instance the system does not have.
+    #[error("no FMU instance '{0}'")]
+    NoInstance(String),
+    /// A name that is not `<instance>.<variable>`.
+    #[error("{0:?} is not <instance>.<variable>")]
+    NotAName(String),
+    /// A variable that cannot be set.
+    #[error("{name} is {variability} {causality}; only parameters and inputs can be set")]
+    NotSettable {
+        /// `<instance>.<variable>`.
+        name: String,
+        /// Its variability.
+        variability: String,
+        /// Its causality.
+        causality: String,
+    },
+    /// An input that a connection sets.
+    #[error("{0} is a connected input; the connection sets it")]
+    Connected(String),
+    /// A value that does not fit the variable's type.
+    #[error("{text:?}: {name} is {ty}; {hint}")]
+    Type {
+        /// The value as given.
+        text: String,
+        /// `<instance>.<variable>`.
+        name: String,
+        /// "Boolean" or "Integer".
+        ty: &'static str,
+        /// What to give instead.
+        hint: &'static str,
+    },
+    /// A value with an unknown unit or one that does not fit.
+    #[error("{text:?}: {source}")]
+    Unit {
+        /// The value as given.
+        text: String,
+        /// The unit problem.
+        source: UnitError,
+    },
+    /// A value that is not a finite number.
+    #[error("{0:?}: not a finite number")]
+    NotFinite(String),
+    /// A value outside the FMU's min or max.
+    #[error("{text:?} is {si:?}{unit}, {side} the FMU's {bound} {limit:?}{unit}")]
+    Bound {
+        /// The value as given.
+        text: String,
+        /// Its SI value.
+        si: f64,
+        /// `" <unit>"`, or `""`.
+        unit: String,
+        /// "below" or "above".
+        side: &'static str,
+        /// "min" or "max".
+        bound: &'static str,
+        /// The bound, in the FMU's unit.
+        limit: f64,
+    },
+    /// A parameter binding of another type than the variable's.
+    #[error("{name} = {value}: {instance}.{name} is {ty}")]
+    ParameterType {
+        /// The parameter.
+        name: String,
+        /// Its value in the SSP.
+        value: String,
+        /// The instance.
+        instance: String,
+        /// The variable's type.
+        ty: &'static str,
+    },
+    /// A parameter binding's unit that no unit table has.
+    #[error("{name}: unknown unit {unit:?}")]
+    ParameterUnit {
+        /// The parameter.
+        name: String,
+        /// The unit.
+        unit: String,
+    },
+    /// A parameter binding's unit that does not fit the FMU's.
+    #[error("{name}: unit {unit:?} does not fit the FMU's {declared:?}")]
+    ParameterDimension {
+        /// The parameter.
+        name: String,
+        /// The binding's unit.
+        unit: String,
+        /// The FMU's unit.
+        declared: String,
+    },
+    /// An Integer binding outside 32 bits.
+    #[error("{name} = {value}: out of range")]
+    OutOfRange {
+        /// The parameter.
+        name: String,
+        /// Its value.
+        value: i64,
+    },
+    /// A linear transformation that is no conversion.
+    #[error("ssc:LinearTransformation factor {factor}, offset {offset}")]
+    Transformation {
+        /// Its factor.
+        factor: f64,
+        /// Its offset.
+        offset: f64,
+    },
+    /// Connector units that cannot be converted into each other.
+    #[error("incompatible units: '{from}' ({from_dims}) cannot be converted to '{to}' ({to_dims})")]
+    Incompatible {
+        /// The source's unit.
+        from: String,
+        /// Its dimension.
+        from_dims: String,
+        /// The destination's unit.
+        to: String,
+        /// Its dimension.
+        to_dims: String,
+    },
+    /// A connector's unit that no unit table has.
+    #[error("unknown unit '{0}' (not in the SSD's ssd:Units, the FMU's UnitDefinitions or units.toml)")]
+    ConnectorUnit(String),
+    /// Connector units converted on a variable that the plant's mapping converts too.
+    #[error(
+        "a unit conversion of the SSP's connectors on a variable that the plant's mapping converts: give the connectors the contract's units"
+    )]
+    ConvertedTwice,
+}
+
+impl SetupError {
+    /// This problem at `place`.
+    pub fn at(self, place: impl Into<String>) -> SetupError {
+        SetupError::At { place: place.into(), source: Box::new(self) }
+    }
+}
+
+impl From<SetupError> for String {
+    fn from(e: SetupError) -> String {
+        e.to_string()
+    }
+}
 
 /// What the system is made of.
 #[derive(Clone, Debug, Default)]
@@ -37,10 +254,8 @@ pub fn plant_coupling(
     plant: &Component,
     map: &std::path::Path,
     assume_no_feedthrough: bool,
-) -> Result<super::contract::Aliases, String> {
-    super::contract::couple(&plant.path, Some(map), assume_no_feedthrough)
-        .map(|(c, _)| c.master_aliases())
-        .map_err(|e| e.to_string())
+) -> Result<super::contract::Aliases, SetupError> {
+    Ok(super::contract::couple(&plant.path, Some(map), assume_no_feedthrough).map(|(c, _)| c.master_aliases())?)
 }
 
 /// A system ready to initialise.
@@ -60,12 +275,12 @@ pub struct Prepared {
 }
 
 /// Splits `a=b` (for `--fmu`, `--set`, `--connect`).
-pub fn split_eq(flag: &str, item: &str) -> Result<(String, String), String> {
+pub fn split_eq(flag: &'static str, item: &str) -> Result<(String, String), SetupError> {
     match item.split_once('=') {
         Some((a, b)) if !a.trim().is_empty() && !b.trim().is_empty() => {
             Ok((a.trim().to_string(), b.trim().to_string()))
         }
-        _ => Err(format!("{flag} {item:?}: expected NAME=VALUE")),
+        _ => Err(SetupError::NotAPair { option: flag, item: item.into() }),
     }
 }
 
@@ -87,29 +302,34 @@ fn base_si(declared: Option<&Unit>, v: &Variable, bound: Option<&Value>) -> Opti
 /// The value `text` ("0.5 kgf", "1.2x", "true", "3") for `comp.var` (a contract name of a
 /// mapped plant: its model variable), typed and in the FMU's declared unit; `bound` is the
 /// value bound so far (the base of a factor).
-pub fn typed_value(comp: &Component, var: &str, text: &str, bound: Option<&Value>) -> Result<Value, String> {
+pub fn typed_value(comp: &Component, var: &str, text: &str, bound: Option<&Value>) -> Result<Value, SetupError> {
     let (v, alias) = comp.resolve(var)?;
     let name = format!("{}.{var}", comp.name);
     match v.ty {
         VarType::Boolean => match text.trim().to_ascii_lowercase().as_str() {
             "true" => Ok(Value::Boolean(true)),
             "false" => Ok(Value::Boolean(false)),
-            _ => Err(format!("{text:?}: {name} is Boolean; give true or false")),
+            _ => Err(SetupError::Type { text: text.into(), name, ty: "Boolean", hint: "give true or false" }),
         },
         VarType::Integer | VarType::Enumeration => {
-            let i: i32 =
-                text.trim().parse().map_err(|_| format!("{text:?}: {name} is Integer; give a whole number"))?;
+            let i: i32 = text.trim().parse().map_err(|_| SetupError::Type {
+                text: text.into(),
+                name,
+                ty: "Integer",
+                hint: "give a whole number",
+            })?;
             check_bounds(text, v, i as f64, i as f64, "")?;
             Ok(Value::Integer(i))
         }
         VarType::String => Ok(Value::String(text.to_string())),
         VarType::Real => {
             let declared = comp.unit_of(v, alias);
-            let q = units::parse(text).map_err(|e| format!("{text:?}: {e}"))?;
+            let unit_error = |source| SetupError::Unit { text: text.into(), source };
+            let q = units::parse(text).map_err(unit_error)?;
             let base = if q.relative { base_si(declared.as_ref(), v, bound) } else { None };
-            let si = units::si_value(&q, declared.as_ref(), base).map_err(|e| format!("{text:?}: {e}"))?;
+            let si = units::si_value(&q, declared.as_ref(), base).map_err(unit_error)?;
             if !si.is_finite() {
-                return Err(format!("{text:?}: not a finite number"));
+                return Err(SetupError::NotFinite(text.into()));
             }
             let x = declared.as_ref().map(|u| u.from_si(si)).unwrap_or(si);
             let unit = v.unit.as_deref().map(|u| format!(" {u}")).unwrap_or_default();
@@ -119,16 +339,13 @@ pub fn typed_value(comp: &Component, var: &str, text: &str, bound: Option<&Value
     }
 }
 
-fn check_bounds(text: &str, v: &Variable, si: f64, declared: f64, unit: &str) -> Result<(), String> {
-    if let Some(min) = v.min {
-        if declared < min {
-            return Err(format!("{text:?} is {si:?}{unit}, below the FMU's min {min:?}{unit}"));
-        }
+fn check_bounds(text: &str, v: &Variable, si: f64, declared: f64, unit: &str) -> Result<(), SetupError> {
+    let bound = |side, bound, limit| SetupError::Bound { text: text.into(), si, unit: unit.into(), side, bound, limit };
+    if let Some(min) = v.min.filter(|m| declared < *m) {
+        return Err(bound("below", "min", min));
     }
-    if let Some(max) = v.max {
-        if declared > max {
-            return Err(format!("{text:?} is {si:?}{unit}, above the FMU's max {max:?}{unit}"));
-        }
+    if let Some(max) = v.max.filter(|m| declared > *m) {
+        return Err(bound("above", "max", max));
     }
     Ok(())
 }
@@ -138,20 +355,30 @@ fn param_value(
     ssd_units: &BTreeMap<String, Unit>,
     name: &str,
     p: &ParamValue,
-) -> Result<Value, String> {
+) -> Result<Value, SetupError> {
     let (v, alias) = comp.resolve(name)?;
-    let mismatch = || format!("{} = {p:?}: {}.{name} is {}", name, comp.name, v.ty.name());
+    let mismatch = || SetupError::ParameterType {
+        name: name.into(),
+        value: format!("{p:?}"),
+        instance: comp.name.clone(),
+        ty: v.ty.name(),
+    };
     Ok(match (p, v.ty) {
         // a contract variable of a mapped plant: a value without a unit is in the contract's SI unit
         (ParamValue::Real(x, None), VarType::Real) => Value::Real(alias.map(|a| a.as_unit().from_si(*x)).unwrap_or(*x)),
         (ParamValue::Real(x, unit), VarType::Real) => match unit {
             None => Value::Real(*x),
             Some(u) => {
-                let from = find_unit(u, ssd_units, &comp.md).ok_or_else(|| format!("{name}: unknown unit {u:?}"))?;
+                let from = find_unit(u, ssd_units, &comp.md)
+                    .ok_or_else(|| SetupError::ParameterUnit { name: name.into(), unit: u.clone() })?;
                 match comp.unit_of(v, alias) {
                     Some(to) if to.name == from.name => Value::Real(*x),
                     Some(to) if !to.fits(&from) => {
-                        return Err(format!("{name}: unit {u:?} does not fit the FMU's {:?}", to.name));
+                        return Err(SetupError::ParameterDimension {
+                            name: name.into(),
+                            unit: u.clone(),
+                            declared: to.name.clone(),
+                        });
                     }
                     Some(to) => Value::Real(to.from_si(from.to_si(*x))),
                     None => Value::Real(from.to_si(*x)),
@@ -162,7 +389,7 @@ fn param_value(
             Value::Integer(*x as i32)
         }
         (ParamValue::Integer(i), VarType::Integer | VarType::Enumeration) => {
-            Value::Integer(i32::try_from(*i).map_err(|_| format!("{name} = {i}: out of range"))?)
+            Value::Integer(i32::try_from(*i).map_err(|_| SetupError::OutOfRange { name: name.into(), value: *i })?)
         }
         (ParamValue::Integer(i), VarType::Real) => Value::Real(*i as f64),
         (ParamValue::Boolean(b), VarType::Boolean) => Value::Boolean(*b),
@@ -177,10 +404,12 @@ fn conversion(
     t: Option<&Transformation>,
     su: Option<Unit>,
     du: Option<Unit>,
-) -> Result<Conversion, String> {
+) -> Result<Conversion, SetupError> {
     if let Some(Transformation::Linear { factor, offset }) = t {
         if *factor == 0.0 || !factor.is_finite() || !offset.is_finite() {
-            return Err(format!("connection {label}: ssc:LinearTransformation factor {factor}, offset {offset}"));
+            return Err(
+                SetupError::Transformation { factor: *factor, offset: *offset }.at(format!("connection {label}"))
+            );
         }
         return Ok(Conversion::linear(*factor, *offset));
     }
@@ -189,13 +418,13 @@ fn conversion(
             if a.name == b.name {
                 Ok(Conversion::default())
             } else if !a.fits(&b) {
-                Err(format!(
-                    "connection {label}: incompatible units: '{}' ({}) cannot be converted to '{}' ({})",
-                    a.name,
-                    units::describe_dims(&a.dims),
-                    b.name,
-                    units::describe_dims(&b.dims)
-                ))
+                Err(SetupError::Incompatible {
+                    from: a.name.clone(),
+                    from_dims: units::describe_dims(&a.dims),
+                    to: b.name.clone(),
+                    to_dims: units::describe_dims(&b.dims),
+                }
+                .at(format!("connection {label}")))
             } else {
                 Ok(Conversion::units(&a, &b))
             }
@@ -222,23 +451,21 @@ fn through_aliases(
     units: Conversion,
     src: Option<(f64, f64)>,
     dst: Option<(f64, f64)>,
-) -> Result<Conversion, String> {
+) -> Result<Conversion, SetupError> {
     if src.is_none() && dst.is_none() {
         return Ok(units);
     }
     if !units.is_identity() {
-        return Err(format!(
-            "connection {label}: a unit conversion of the SSP's connectors on a variable that the plant's mapping converts: give the connectors the contract's units"
-        ));
+        return Err(SetupError::ConvertedTwice.at(format!("connection {label}")));
     }
     Ok(Conversion { to_base: src, from_base: dst })
 }
 
 /// The system of `opts`, checked.
-pub fn prepare(opts: &Options) -> Result<Prepared, String> {
+pub fn prepare(opts: &Options) -> Result<Prepared, SetupError> {
     super::log::install();
     for lib in &opts.preload {
-        crate::load::preload(lib)?;
+        crate::load::preload(lib).map_err(SetupError::Preload)?;
     }
     let (archive, structure) = match &opts.ssp {
         Some(p) => {
@@ -248,7 +475,7 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         }
         None => {
             if opts.variant.is_some() {
-                return Err("--variant needs an SSP".into());
+                return Err(SetupError::VariantWithoutSsp);
             }
             (None, SystemStructure::default())
         }
@@ -259,21 +486,21 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         match fmus.iter_mut().find(|(n, _)| n == name) {
             Some(slot) => slot.1 = path.clone(),
             None if opts.ssp.is_some() => {
-                return Err(format!(
-                    "--fmu {name}=...: the SSP has no component '{name}' (components: {})",
-                    fmus.iter().map(|f| f.0.as_str()).collect::<Vec<_>>().join(", ")
-                ))
+                return Err(SetupError::NoComponent {
+                    name: name.clone(),
+                    known: fmus.iter().map(|f| f.0.as_str()).collect::<Vec<_>>().join(", "),
+                })
             }
             None => fmus.push((name.clone(), path.clone())),
         }
     }
     if fmus.is_empty() {
-        return Err("no FMUs: give an SSP or --fmu NAME=PATH".into());
+        return Err(SetupError::NoFmus);
     }
     let mut components = Vec::new();
     for (name, path) in &fmus {
         if !path.exists() {
-            return Err(format!("{name}: {} does not exist", path.display()));
+            return Err(SetupError::NoFile { instance: name.clone(), path: path.clone() });
         }
         let mut c = Component::open(name, path)?;
         c.no_feedthrough = opts.no_feedthrough.contains(name);
@@ -284,31 +511,30 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
     }
     if let Some(map) = &opts.map {
         if !components.iter().any(|c| c.name == "plant") {
-            return Err(format!(
-                "--map {}: the mapping file is for the instance 'plant', and there is none (instances: {})",
-                map.display(),
-                components.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
-            ));
+            return Err(SetupError::MapWithoutPlant {
+                path: map.clone(),
+                known: components.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", "),
+            });
         }
     }
     for n in &opts.no_feedthrough {
         if !fmus.iter().any(|f| &f.0 == n) {
-            return Err(format!("--assume-no-feedthrough {n}: no FMU instance '{n}'"));
+            return Err(SetupError::NoInstance(n.clone()).at(format!("--assume-no-feedthrough {n}")));
         }
     }
-    let index = |inst: &str, what: &str| -> Result<usize, String> {
-        components.iter().position(|c| c.name == inst).ok_or_else(|| format!("{what}: no FMU instance '{inst}'"))
+    let index = |inst: &str, what: &str| -> Result<usize, SetupError> {
+        components.iter().position(|c| c.name == inst).ok_or_else(|| SetupError::NoInstance(inst.into()).at(what))
     };
     let mut links = Vec::new();
     // a connector's unit: the SSD's (looked up in its ssd:Units, the FMU's, units.toml), else the FMU's
-    let connector_unit = |c: usize, var: &str, label: &str| -> Result<Option<Unit>, String> {
+    let connector_unit = |c: usize, var: &str, label: &str| -> Result<Option<Unit>, SetupError> {
         let comp = &components[c];
         let ssd_comp = structure.components.iter().find(|s| s.name == comp.name);
         let named = ssd_comp.and_then(|s| s.connectors.iter().find(|k| k.name == var)).and_then(|k| k.unit.clone());
         match named {
-            Some(u) => find_unit(&u, &structure.units, &comp.md).map(Some).ok_or_else(|| {
-                format!("connection {label}: unknown unit '{u}' (not in the SSD's ssd:Units, the FMU's UnitDefinitions or units.toml)")
-            }),
+            Some(u) => find_unit(&u, &structure.units, &comp.md)
+                .map(Some)
+                .ok_or_else(|| SetupError::ConnectorUnit(u.clone()).at(format!("connection {label}"))),
             None => Ok(contract_or_declared_unit(comp, var)),
         }
     };
@@ -324,7 +550,7 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         let s = index(&c.start_element, &format!("connection {label}"))?;
         let d = index(&c.end_element, &format!("connection {label}"))?;
         for (i, var) in [(s, &c.start_connector), (d, &c.end_connector)] {
-            components[i].resolve(var).map_err(|e| format!("connection {label}: {e}"))?;
+            components[i].resolve(var).map_err(|e| SetupError::from(e).at(format!("connection {label}")))?;
         }
         let su = connector_unit(s, &c.start_connector, &label)?;
         let du = connector_unit(d, &c.end_connector, &label)?;
@@ -335,11 +561,11 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
     }
     for (a, b) in &opts.connect {
         let label = format!("{a} -> {b}");
-        let parse = |x: &str| -> Result<(usize, String), String> {
-            let (inst, var) =
-                x.split_once('.').ok_or_else(|| format!("--connect {label}: {x:?} is not <instance>.<variable>"))?;
-            let i = index(inst, &format!("--connect {label}"))?;
-            components[i].resolve(var).map_err(|e| format!("--connect {label}: {e}"))?;
+        let parse = |x: &str| -> Result<(usize, String), SetupError> {
+            let at = format!("--connect {label}");
+            let (inst, var) = x.split_once('.').ok_or_else(|| SetupError::NotAName(x.into()).at(&at))?;
+            let i = index(inst, &at)?;
+            components[i].resolve(var).map_err(|e| SetupError::from(e).at(&at))?;
             Ok((i, var.to_string()))
         };
         let (src, dst) = (parse(a)?, parse(b)?);
@@ -357,30 +583,32 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         let i = index(&sc.name, "parameter binding")?;
         for (name, p) in &sc.parameters {
             let v = param_value(&components[i], &structure.units, name, p)
-                .map_err(|e| format!("{}: parameter {e}", sc.name))?;
+                .map_err(|e| e.at(format!("{}: parameter", sc.name)))?;
             let var = components[i].resolve(name).map(|(v, _)| v.name.clone()).unwrap_or_else(|_| name.clone());
             upsert(&mut start[i], &var, v);
         }
     }
     let connected: Vec<(usize, &str)> = links.iter().map(|l| (l.dst.0, l.dst.1.as_str())).collect();
     for (name, text) in &opts.sets {
-        let (inst, var) = name
-            .split_once('.')
-            .ok_or_else(|| format!("--set {name}={text}: {name:?} is not <instance>.<variable>"))?;
-        let i = index(inst, &format!("--set {name}"))?;
+        let at = format!("--set {name}");
+        let (inst, var) =
+            name.split_once('.').ok_or_else(|| SetupError::NotAName(name.clone()).at(format!("{at}={text}")))?;
+        let i = index(inst, &at)?;
         let comp = &components[i];
-        let (v, _) = comp.resolve(var).map_err(|e| format!("--set {name}: {e}"))?;
+        let (v, _) = comp.resolve(var).map_err(|e| SetupError::from(e).at(&at))?;
         if !(v.causality == "parameter" || v.causality == "input") || v.variability == "constant" {
-            return Err(format!(
-                "--set {name}: {name} is {} {}; only parameters and inputs can be set",
-                v.variability, v.causality
-            ));
+            return Err(SetupError::NotSettable {
+                name: name.clone(),
+                variability: v.variability.clone(),
+                causality: v.causality.clone(),
+            }
+            .at(&at));
         }
         if connected.contains(&(i, v.name.as_str())) {
-            return Err(format!("--set {name}: {name} is a connected input; the connection sets it"));
+            return Err(SetupError::Connected(name.clone()).at(&at));
         }
         let bound = start[i].iter().find(|(n, _)| *n == v.name).map(|(_, v)| v);
-        let value = typed_value(comp, var, text, bound).map_err(|e| format!("--set {name}={text}: {e}"))?;
+        let value = typed_value(comp, var, text, bound).map_err(|e| e.at(format!("{at}={text}")))?;
         let model_name = v.name.clone();
         upsert(&mut start[i], &model_name, value);
     }

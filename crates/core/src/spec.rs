@@ -6,7 +6,7 @@
 
 use crate::contract::{Alias, Aliases};
 use crate::md::ModelDescription;
-use crate::system::{resolve_in, Component, Conversion, Link, System, Value};
+use crate::system::{resolve_in, Component, Conversion, Link, RunError, System, Value};
 use std::path::PathBuf;
 
 /// A conversion `factor * x + offset` as (factor, offset).
@@ -45,10 +45,10 @@ pub struct SystemSpec {
     pub step_size: f64,
 }
 
-fn split_name(n: &str) -> Result<(&str, &str), String> {
+fn split_name(n: &str) -> Result<(&str, &str), RunError> {
     n.split_once('.')
         .filter(|(a, b)| !a.is_empty() && !b.is_empty())
-        .ok_or_else(|| format!("{n:?} is not of the form '<instance>.<variable>'"))
+        .ok_or_else(|| RunError::BadName { name: n.into() })
 }
 
 fn alias_conversion(alias: Option<&Alias>) -> Option<(f64, f64)> {
@@ -63,7 +63,7 @@ impl SystemSpec {
         starts: Vec<Vec<(String, Value)>>,
         record: &[String],
         (start_time, stop_time, step_size): (f64, f64, f64),
-    ) -> Result<SystemSpec, String> {
+    ) -> Result<SystemSpec, RunError> {
         let recorded = sys.check_record(record)?;
         Ok(SystemSpec {
             components: sys.components.iter().map(|c| (c.name.clone(), c.path.clone(), c.no_feedthrough)).collect(),
@@ -92,10 +92,11 @@ impl SystemSpec {
         connections: &[(String, String)],
         aliases: &[(String, Aliases)],
         no_feedthrough: &[String],
-    ) -> Result<SystemSpec, String> {
+    ) -> Result<SystemSpec, RunError> {
+        let known = || fmus.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ");
         for name in aliases.iter().map(|(n, _)| n).chain(no_feedthrough) {
             if !fmus.iter().any(|(n, _)| n == name) {
-                return Err(format!("aliases or no_feedthrough for unknown FMU instance '{name}'"));
+                return Err(RunError::NoInstance { instance: name.clone(), known: known() });
             }
         }
         let mut components = Vec::new();
@@ -104,28 +105,31 @@ impl SystemSpec {
             c.no_feedthrough = no_feedthrough.contains(name);
             if let Some((_, a)) = aliases.iter().find(|(n, _)| n == name) {
                 for (alias, target) in a {
-                    c.variable(&target.name).map_err(|e| format!("alias {name}.{alias}: {e}"))?;
+                    c.variable(&target.name)
+                        .map_err(|e| RunError::InAlias { alias: format!("{name}.{alias}"), source: Box::new(e) })?;
                     if target.factor == 0.0 {
-                        return Err(format!("{name}.{alias}: a conversion factor of 0"));
+                        return Err(RunError::ZeroFactor { alias: format!("{name}.{alias}") });
                     }
                 }
                 c.aliases = a.clone();
             }
             components.push(c);
         }
+        let within =
+            |label: &str, e: RunError| RunError::InConnection { connection: label.into(), source: Box::new(e) };
         let index = |inst: &str, label: &str| {
             components
                 .iter()
                 .position(|c| c.name == inst)
-                .ok_or_else(|| format!("connection {label}: no FMU instance '{inst}'"))
+                .ok_or_else(|| within(label, RunError::NoInstance { instance: inst.into(), known: known() }))
         };
         let mut links = Vec::new();
         for (src, dst) in connections {
             let label = format!("{src} -> {dst}");
             let ((si, sv), (di, dv)) = (split_name(src)?, split_name(dst)?);
             let (s, d) = (index(si, &label)?, index(di, &label)?);
-            let (svar, salias) = components[s].resolve(sv).map_err(|e| format!("connection {label}: {e}"))?;
-            let (dvar, dalias) = components[d].resolve(dv).map_err(|e| format!("connection {label}: {e}"))?;
+            let (svar, salias) = components[s].resolve(sv).map_err(|e| within(&label, e))?;
+            let (dvar, dalias) = components[d].resolve(dv).map_err(|e| within(&label, e))?;
             let conversion = Conversion { to_base: alias_conversion(salias), from_base: alias_conversion(dalias) };
             links.push(Link { src: (s, svar.name.clone()), dst: (d, dvar.name.clone()), conversion, label });
         }
@@ -134,7 +138,7 @@ impl SystemSpec {
     }
 
     /// The system that runs this spec in the Rust master (prepared to record its names).
-    pub fn system(&self) -> Result<System, String> {
+    pub fn system(&self) -> Result<System, RunError> {
         let mut components = Vec::new();
         for ((name, path, no_feedthrough), (_, aliases)) in self.components.iter().zip(&self.views) {
             let mut c = Component::open(name, path)?;
@@ -159,19 +163,22 @@ impl SystemSpec {
     }
 
     /// Runs the spec in the Rust master from its start values over its time grid.
-    pub fn run(&self) -> Result<crate::system::Trajectory, String> {
+    pub fn run(&self) -> Result<crate::system::Trajectory, RunError> {
         let mut sys = self.system()?;
         sys.initialize(&self.starts, self.start_time)?;
-        Ok(sys.run(self.stop_time, self.step_size, false)?)
+        sys.run(self.stop_time, self.step_size, false)
     }
 
     /// The component, the model's variable and the conversion to the name's unit behind
     /// `<instance>.<name>` (an alias, or the model's own name).
-    pub fn resolve(&self, qualified: &str) -> Result<Resolved, String> {
+    pub fn resolve(&self, qualified: &str) -> Result<Resolved, RunError> {
         let (inst, name) = split_name(qualified)?;
         let c = self.components.iter().position(|(n, _, _)| n == inst).ok_or_else(|| {
             let names: Vec<&str> = self.components.iter().map(|(n, _, _)| n.as_str()).collect();
-            format!("{qualified}: no FMU instance '{inst}' (instances: {})", names.join(", "))
+            RunError::ForName {
+                name: qualified.into(),
+                source: Box::new(RunError::NoInstance { instance: inst.into(), known: names.join(", ") }),
+            }
         })?;
         let (md, aliases) = &self.views[c];
         let (v, alias) = resolve_in(inst, md, aliases, name)?;

@@ -294,7 +294,7 @@ pub enum StudyProblem {
         value: String,
         /// The value in the FMU's unit.
         shown: String,
-        /// " <unit>", or "".
+        /// `" <unit>"`, or `""`.
         unit: String,
         /// "below" or "above".
         side: &'static str,
@@ -324,7 +324,7 @@ pub enum StudyProblem {
     Record {
         /// The name.
         name: String,
-        /// ": no such variable", or " is not '<plant|controller>.<variable>'".
+        /// `": no such variable"`, or `" is not '<plant|controller>.<variable>'"`.
         reason: &'static str,
     },
     /// An `.ssv` file for an instance that is not plant or controller.

@@ -181,6 +181,28 @@ pub enum RunError {
         /// What is wrong with it.
         source: Box<RunError>,
     },
+    /// A problem of one alias (a model's variable under another name, with a conversion).
+    #[error("alias {alias}: {source}")]
+    InAlias {
+        /// `<instance>.<alias>`.
+        alias: String,
+        /// What is wrong with it.
+        source: Box<RunError>,
+    },
+    /// An alias whose conversion factor is 0.
+    #[error("{alias}: a conversion factor of 0")]
+    ZeroFactor {
+        /// `<instance>.<alias>`.
+        alias: String,
+    },
+    /// A problem of one name asked for.
+    #[error("{name}: {source}")]
+    ForName {
+        /// `<instance>.<variable>`.
+        name: String,
+        /// What is wrong with it.
+        source: Box<RunError>,
+    },
     /// An input fed by two connections.
     #[error("input {instance}.{variable} is connected twice")]
     ConnectedTwice {
@@ -954,4 +976,13 @@ pub fn evaluation_order(components: &[Component], links: &[Link]) -> Result<Vec<
         return Err(RunError::AlgebraicLoop { instances, connections });
     }
     Ok(order)
+}
+
+#[cfg(test)]
+mod size {
+    #[test]
+    fn the_step_loops_error_stays_small() {
+        // lib.rs allows clippy's result_large_err on this promise
+        assert!(std::mem::size_of::<super::RunError>() <= 128, "{}", std::mem::size_of::<super::RunError>());
+    }
 }

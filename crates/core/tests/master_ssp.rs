@@ -104,3 +104,36 @@ fn failures_are_typed_and_an_fmu_refusal_carries_the_fmus_own_message() {
     p.system.run(0.01, 1e-3, false).expect("ten steps");
     assert!(matches!(p.system.run(0.005, 1e-3, false), Err(RunError::StopBeforeNow { .. })));
 }
+
+#[test]
+fn a_run_refused_while_setting_it_up_says_where_with_a_typed_error() {
+    use webtension_core::setup::SetupError;
+    use webtension_core::system::RunError;
+    let Some(_) = common::fmu("WebPlant") else { return };
+    let ssp = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("dist/WebTensionSystem.ssp");
+    let opts = |sets: &[(&str, &str)]| Options {
+        ssp: Some(ssp.clone()),
+        variant: Some("Case4".into()),
+        sets: sets.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(),
+        ..Default::default()
+    };
+    let e = setup::prepare(&opts(&[("plant.nope", "1")])).err().expect("no such variable");
+    let SetupError::At { place, source } = &e else { panic!("{e:?}") };
+    assert_eq!(place, "--set plant.nope");
+    assert!(matches!(&**source, SetupError::Run(RunError::NoVariable { variable, .. }) if variable == "nope"), "{e:?}");
+    let e = setup::prepare(&opts(&[("controller.tension_ref", "2 V")])).err().expect("a voltage for a force");
+    assert!(
+        matches!(&e, SetupError::At { source, .. } if matches!(&**source, SetupError::Unit { source: units::UnitError::Dimension { .. }, .. })),
+        "{e:?}"
+    );
+    let e = setup::prepare(&opts(&[("controller.b_hat", "-1")])).err().expect("below min");
+    assert!(
+        matches!(&e, SetupError::At { source, .. } if matches!(**source, SetupError::Bound { side: "below", .. })),
+        "{e:?}"
+    );
+    assert_eq!(setup::prepare(&Options::default()).err(), Some(SetupError::NoFmus));
+    let no_ssp = Options { variant: Some("Case4".into()), ..Default::default() };
+    assert_eq!(setup::prepare(&no_ssp).err(), Some(SetupError::VariantWithoutSsp));
+    let e = setup::prepare(&Options { variant: Some("Case9".into()), ..opts(&[]) }).err().expect("no Case9");
+    assert!(matches!(e, SetupError::Ssp(webtension_core::ssp::SspError::NoVariant { .. })), "{e:?}");
+}
