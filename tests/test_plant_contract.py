@@ -60,7 +60,7 @@ def test_check_plant_says_whether_a_plant_meets_the_contract(plant_fmu, py_plant
     assert cli.main(["check-plant", plant_fmu]) == 0
     assert f"{plant_fmu} meets the plant contract" in capsys.readouterr().out
     # no dependencies declared: FMI 2.0's default is "depends on every input", a loop
-    assert cli.main(["check-plant", py_plant_fmu, "--no-trial"]) == 1
+    assert cli.main(["check-plant", py_plant_fmu, "--no-trial"]) == 2
     out = capsys.readouterr().out
     assert "algebraic loop" in out and "--assume-no-feedthrough" in out
     assert cli.main(["check-plant", py_plant_fmu, "--assume-no-feedthrough"]) == 0
@@ -130,7 +130,7 @@ def test_refused_before_the_run_naming_the_variable(refused, tmp_path, capsys, m
         plan(Study(), fmu, plant_map=map_file, assume_no_feedthrough=True)
     assert any(f"plant {fmu}: {name}:" in p and text in p for p in e.value.problems), e.value.problems
     # check-plant lists it and says no; run and sweep refuse before anything runs or is written
-    assert cli.main(["check-plant", fmu, *(["--map", map_file] if map_file else []), "--assume-no-feedthrough"]) == 1
+    assert cli.main(["check-plant", fmu, *(["--map", map_file] if map_file else []), "--assume-no-feedthrough"]) == 2
     assert f"{name}:" in capsys.readouterr().out
     monkeypatch.chdir(tmp_path)
     plant = ["--plant", fmu, *(["--map", map_file] if map_file else []), "--assume-no-feedthrough", "--dist", str(DIST)]

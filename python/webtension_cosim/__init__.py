@@ -19,6 +19,10 @@ from __future__ import annotations
 
 from importlib import import_module
 
+# typing.TYPE_CHECKING without importing typing (~15 ms, most of this import's time): type
+# checkers take a TYPE_CHECKING of any origin as true
+TYPE_CHECKING = False
+
 __version__ = "0.1.0"
 
 # name -> module: imported when first used, so that importing the package stays fast (Dask,
@@ -48,15 +52,41 @@ _EXPORTS = {
 
 __all__ = sorted(_EXPORTS)
 
+if TYPE_CHECKING:
+    # What a type checker sees of _EXPORTS (nothing of this runs): each name from its module,
+    # re-exported explicitly ("X as X"). scripts/check-docstrings checks that the two agree.
+    from .errors import MasterError as MasterError
+    from .errors import PlantError as PlantError
+    from .errors import StudyError as StudyError
+    from .errors import UnitError as UnitError
+    from .fmus import fmu_path as fmu_path
+    from .master import System as System
+    from .scenarios import CASES as CASES
+    from .scenarios import PLANT_CONTROLLER as PLANT_CONTROLLER
+    from .scenarios import RECORD as RECORD
+    from .scenarios import Scenario as Scenario
+    from .scenarios import from_kgf as from_kgf
+    from .scenarios import to_kgf as to_kgf
+    from .simulation import make_system as make_system
+    from .simulation import simulate as simulate
+    from .simulation import value_at as value_at
+    from .simulation import window as window
+    from .spec import Axis as Axis
+    from .spec import Study as Study
+    from .spec import load_study as load_study
+    from .sweep import sweep as sweep
+else:
+    # At run time the names come from the modules when first used. (Only here, so that a type
+    # checker reports a name the package does not export instead of taking it as an object.)
 
-def __getattr__(name: str):
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'webtension_cosim' has no attribute {name!r}")
-    value = getattr(import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
+    def __getattr__(name: str) -> object:
+        module = _EXPORTS.get(name)
+        if module is None:
+            raise AttributeError(f"module 'webtension_cosim' has no attribute {name!r}")
+        value = getattr(import_module(f".{module}", __name__), name)
+        globals()[name] = value
+        return value
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return sorted(list(globals()) + __all__)

@@ -184,3 +184,5 @@ class Plan:
         """The coupling of a mapped plant, canonical ("" for none)."""
     def check_summary(self) -> str:
         """What the plant contract check says about the plant ("" for nothing)."""
+    def __reduce__(self) -> tuple[type[Plan], tuple[StudyDict, str, str, str | None, bool]]:
+        """Pickled as the arguments it was made from (a Dask worker plans again)."""

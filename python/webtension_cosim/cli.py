@@ -272,7 +272,11 @@ def _report(table, args, study=None, plant=None, controller=None):
             names = ["plant.tension", "controller.v_ref", "plant.v_r"]
             traj = {r["run_id"]: run_spec(p.spec(r, names), args.engine) for r in picked}
             labels = {picked[0]["run_id"]: "best"} | ({picked[-1]["run_id"]: "worst"} if len(picked) > 1 else {})
-            t_ref = {r["run_id"]: p.spec(r, []).profile["t_ref"] for r in picked}
+            t_ref = {}
+            for r in picked:
+                profile = p.spec(r, []).profile
+                assert profile is not None  # a study's run has its profile
+                t_ref[r["run_id"]] = profile["t_ref"]
             images.append(report.plot_best_worst(traj, labels, t_ref, folder / "best_worst.png"))
     images = [p for p in images if p]
     page = report.write_html(table, images, folder / "report.html", args.metric)
@@ -343,7 +347,7 @@ def cmd_check_plant(args):
         not args.no_trial,
     )
     print(text)
-    return 0 if ok else 1
+    return 0 if ok else 2
 
 
 def cmd_units(args):

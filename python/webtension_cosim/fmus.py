@@ -14,6 +14,10 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from _typeshed import StrPath
 
 NAMES = {"plant": "WebPlant.fmu", "controller": "TensionController.fmu", "ssp": "WebTensionSystem.ssp"}
 
@@ -40,22 +44,33 @@ def dist() -> Path:
     return bundled()
 
 
-def fmu_path(which: str, given: str | os.PathLike | None = None, folder: str | os.PathLike | None = None) -> Path:
+def fmu_path(which: str, given: StrPath | None = None, folder: StrPath | None = None) -> Path:
     """The path of ``which`` ("plant", "controller" or "ssp").
+
+    The rule of this module: ``given`` as it is; else the FMU under its usual name in
+    ``folder``; else in the first of ``WEBTENSION_DIST``, a checkout's ``dist/`` and the
+    FMUs bundled with the package (:func:`dist`).
 
     Parameters
     ----------
-    which : str
-        "plant", "controller" or "ssp".
-    given : path, optional
-        The file itself: used as it is.
-    folder : path, optional
+    which : {"plant", "controller", "ssp"}
+        The file: WebPlant.fmu, TensionController.fmu or WebTensionSystem.ssp.
+    given : str or os.PathLike, optional
+        The file itself: used as it is (not checked).
+    folder : str or os.PathLike, optional
         A folder that holds it under its usual name (a ``--dist`` option); else the rule.
+
+    Returns
+    -------
+    pathlib.Path
+        The file's path (``given`` unchanged; else one that exists).
 
     Raises
     ------
     FileNotFoundError
         Naming where it looked.
+    KeyError
+        For a ``which`` other than the three (when ``given`` is None).
     """
     if given is not None:
         return Path(given)

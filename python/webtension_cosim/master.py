@@ -25,8 +25,8 @@ from __future__ import annotations
 import ctypes
 import shutil
 from collections import deque
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, TypeAlias, TypedDict, TypeVar, cast
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
@@ -34,6 +34,24 @@ from fmpy.fmi2 import FMU2Slave, fmi2ValueReference
 
 from . import _core
 from .errors import MasterError
+
+if TYPE_CHECKING:
+    from _ctypes import CFuncPtr
+
+    from _typeshed import StrPath
+    from numpy.typing import NDArray
+
+    from ._core import Conv, Raw
+
+    #: Start values: {instance: {name or alias: value}}, or a spec's ``starts`` (a list per component).
+    StartValues: TypeAlias = Mapping[str, Mapping[str, Raw]] | list[list[tuple[str, Any]]]
+    #: Per component in the step loop's order: its outputs read, and (component, their value
+    #: references, its edges).
+    _Layout: TypeAlias = list[tuple[list[str], tuple["Component", ctypes.Array[Any], list["_Edges"]]]]
+    #: Per recorded name: (component position, column, conversion).
+    _Cols: TypeAlias = list[tuple[int, int, Conv]]
+
+_T = TypeVar("_T")
 
 # fmi2GetReal/fmi2SetReal(c, vr[], nvr, value[]) and fmi2DoStep(c, t, h, noSetPrior) with plain
 # addresses, so that the loop passes Python ints and no ctypes objects. PYFUNCTYPE keeps the GIL
@@ -47,11 +65,11 @@ _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pend
 __all__ = ["MasterError", "System"]
 
 
-def _vrs(values: Sequence[int]):
+def _vrs(values: Sequence[int]) -> ctypes.Array[Any]:
     return (fmi2ValueReference * max(1, len(values)))(*values)
 
 
-def _address(function) -> int:
+def _address(function: CFuncPtr) -> int:
     """The address of a function of a loaded library (for a ctypes prototype of it)."""
     address = ctypes.cast(function, ctypes.c_void_p).value
     if address is None:
@@ -59,10 +77,18 @@ def _address(function) -> int:
     return address
 
 
+class SystemState(TypedDict):
+    """A saved state of a :class:`System` (:meth:`System.get_state`)."""
+
+    time: float | None
+    clock: tuple[float, int, float | None]
+    fmu: dict[str, Any]
+
+
 class Component:
     """One FMU instance: FMPy's slave, its variables by name, the last messages it logged."""
 
-    def __init__(self, name: str, filename: str):
+    def __init__(self, name: str, filename: str) -> None:
         self.name, self.filename = name, filename
         md = read_model_description(filename, validate=False)
         self.model_description = md
@@ -71,12 +97,12 @@ class Component:
         self.unzipdir: str | None = None
         self.initialized = False
         # the FMU's log messages: the last few are kept and put into the error of a failed call
-        self.log: deque = deque(maxlen=16)
+        self.log: deque[tuple[int, str]] = deque(maxlen=16)
 
     def vr(self, name: str) -> int:
         return self.variables[name].valueReference
 
-    def instantiate(self):
+    def instantiate(self) -> None:
         from fmpy.fmi2 import (
             fmi2CallbackAllocateMemoryTYPE,
             fmi2CallbackFreeMemoryTYPE,
@@ -93,7 +119,7 @@ class Component:
             instanceName=self.name,
         )
 
-        def logger(env, instance, status, category, message):
+        def logger(env: object, instance: object, status: int, category: object, message: bytes | None) -> None:
             self.log.append((status, message.decode("utf-8", "replace") if message else ""))
 
         cb = fmi2CallbackFunctions()
@@ -116,7 +142,7 @@ class Component:
                 return message
         return ""
 
-    def call(self, what: str, fn, *args):
+    def call(self, what: str, fn: Callable[..., _T], *args: Any) -> _T:
         """An FMPy call; its failure as a MasterError with the FMU's own message."""
         try:
             return fn(*args)
@@ -124,7 +150,7 @@ class Component:
             why = self.last_message()
             raise MasterError(f"{what} of {self.name} failed" + (f": {why}" if why else f" ({e})")) from None
 
-    def check(self, status: int, what: str, t: float):
+    def check(self, status: int, what: str, t: float) -> None:
         if status > 1:
             why = self.last_message()
             raise MasterError(
@@ -137,7 +163,7 @@ class Component:
             raise MasterError(f"{self.name} is not instantiated")
         return self.slave
 
-    def set_value(self, name: str, value):
+    def set_value(self, name: str, value: Raw | np.bool_) -> None:
         """One start value, typed as the FMU declares the variable."""
         v, slave = self.variables[name], self._live()
         vr = [v.valueReference]
@@ -154,7 +180,7 @@ class Component:
         else:
             slave.setString(vr, [str(value)])
 
-    def get_value(self, name: str):
+    def get_value(self, name: str) -> Raw:
         v, slave = self.variables[name], self._live()
         vr = [v.valueReference]
         if v.type == "Real":
@@ -165,7 +191,7 @@ class Component:
             return bool(slave.getBoolean(vr)[0])
         return slave.getString(vr)[0]
 
-    def free(self):
+    def free(self) -> None:
         if self.slave is not None:
             if self.initialized:
                 try:
@@ -179,7 +205,7 @@ class Component:
             self.unzipdir = None
 
 
-def _through(x: float, to_base, from_base) -> float:
+def _through(x: float, to_base: Conv, from_base: Conv) -> float:
     """A value through a connection's conversion (x f1 + o1, then (x - o2) / f2; None: identity)."""
     if to_base is not None:
         x = x * to_base[0] + to_base[1]
@@ -192,7 +218,7 @@ class _Edges:
     """The connections out of one component: for each destination, the source's outputs (a
     contiguous slice of its output row) in the order of the destination's inputs."""
 
-    def __init__(self, dst: Component, vrs: list[int], offset: int, conversions: list):
+    def __init__(self, dst: Component, vrs: list[int], offset: int, conversions: list[tuple[Conv, Conv]]) -> None:
         self.dst, self.n, self.offset = dst, len(vrs), offset
         self.vr = _vrs(vrs)
         self.vr_addr = ctypes.addressof(self.vr)
@@ -202,9 +228,60 @@ class _Edges:
 
 
 class System:
-    """A coupled system of FMUs (a core SystemSpec), simulated with a fixed or given grid."""
+    """A coupled system of FMUs (a core SystemSpec), simulated with a fixed or given grid.
 
-    def __init__(self, spec, scheme: str = "gauss-seidel", zero_start: bool = False):
+    The FMPy engine: it executes a system the co-simulation core has worked out (components,
+    connections with their unit conversions, the order of the step loop, start values in each
+    FMU's own names and units, what to record) and decides nothing about the coupling itself.
+    Make one from a spec, or from FMUs connected by name (:meth:`of`); then
+    :meth:`initialize`, :meth:`run` (in pieces if wanted, :meth:`get` and :meth:`set` between
+    them) and :meth:`terminate`, or use it in a ``with`` block, which terminates it.
+
+    Parameters
+    ----------
+    spec : _core.SystemSpec
+        The coupled system: ``webtension_cosim.simulation.spec(scenario)``, ``Plan.spec(run)``
+        of a study's run, or ``_core.couple(...)``.
+    scheme : {"gauss-seidel", "jacobi"}, default "gauss-seidel"
+        "gauss-seidel" (docs/interface.md §4): at every communication point, FMU by FMU in the
+        spec's order, read the outputs and set the inputs they feed; then every FMU steps: no
+        delay. "jacobi": every FMU steps, then all outputs are passed on, so each connection
+        carries the previous point's value (what many masters do, here to compare them on
+        equal terms).
+    zero_start : bool, default False
+        With "jacobi": feed 0 into the first step, as fmpy.ssp does.
+
+    Attributes
+    ----------
+    spec : _core.SystemSpec
+        The coupled system.
+    components : dict of str to Component
+        The FMU instances by name (each reads its model description when the System is made).
+    order : list of str
+        The instances in the order of the step loop.
+    time : float or None
+        The current time [s]; None before :meth:`initialize` and after :meth:`terminate`.
+
+    Raises
+    ------
+    ValueError
+        For an unknown scheme, or ``zero_start`` without "jacobi".
+
+    Examples
+    --------
+    The two FMUs connected as the paper's system (``PLANT_CONTROLLER``), the controller's
+    and the plant's declared start values but a set point of 0.5 kgf:
+
+    >>> from webtension_cosim import PLANT_CONTROLLER, fmu_path
+    >>> fmus = {"plant": fmu_path("plant"), "controller": fmu_path("controller")}
+    >>> with System.of(fmus, PLANT_CONTROLLER) as system:
+    ...     system.initialize({"controller": {"tension_ref": 4.903325}})
+    ...     r = system.run(1.0, 1e-3, record=["plant.tension", "controller.u_u"])
+    >>> r.dtype.names, len(r)
+    (('time', 'plant.tension', 'controller.u_u'), 1001)
+    """
+
+    def __init__(self, spec: _core.SystemSpec, scheme: str = "gauss-seidel", zero_start: bool = False) -> None:
         if scheme not in ("gauss-seidel", "jacobi"):
             raise ValueError(f"unknown coupling scheme {scheme!r}")
         if zero_start and scheme != "jacobi":
@@ -217,31 +294,63 @@ class System:
         self._clock: tuple[float, int, float | None] = (0.0, 0, None)  # (t0, k, h): points t0 + k h, k counted from t0
         self._stepped = False  # whether a step was taken since initialization (zero_start)
         self._outs: dict[str, list[str]] = {}
-        self._layout: Any = None
+        self._layout: tuple[tuple[str, ...], tuple[_Layout, _Cols]] | None = None
 
     @classmethod
     def of(
         cls,
-        fmus: Mapping[str, str],
+        fmus: Mapping[str, StrPath],
         connections: Sequence[tuple[str, str]],
-        aliases: Mapping[str, Mapping] | None = None,
+        aliases: Mapping[str, Mapping[str, tuple[str, float, float]]] | None = None,
         no_feedthrough: Sequence[str] = (),
         scheme: str = "gauss-seidel",
         zero_start: bool = False,
     ) -> System:
-        """Any FMUs connected by name (the core checks the connections and derives the order);
-        ``aliases`` {instance: {alias: (variable, factor, offset)}} name a model's variable with
-        a conversion to SI; ``no_feedthrough`` instances' outputs are taken as free of inputs."""
+        """Any FMUs connected by name (the core checks the connections and derives the order).
+
+        Parameters
+        ----------
+        fmus : mapping of str to str or os.PathLike
+            ``{instance: FMU path}``.
+        connections : sequence of (str, str)
+            ``(source output, destination input)``, each ``<instance>.<variable>`` (an alias
+            too), e.g. ``PLANT_CONTROLLER``.
+        aliases : mapping, optional
+            ``{instance: {alias: (variable, factor, offset)}}`` name a model's variable with a
+            conversion to SI: SI = factor x + offset.
+        no_feedthrough : sequence of str, default ()
+            Instances whose outputs are taken as free of inputs (for the order).
+        scheme : {"gauss-seidel", "jacobi"}, default "gauss-seidel"
+            The coupling scheme, as for the constructor.
+        zero_start : bool, default False
+            With "jacobi": feed 0 into the first step.
+
+        Returns
+        -------
+        System
+            The system, not yet initialised; the spec's start values are none.
+
+        Raises
+        ------
+        MasterError
+            For a wiring the core refuses (an unknown instance or variable, an input connected
+            twice, an algebraic loop through FMUs with direct feedthrough, ...).
+        ValueError
+            For an unknown scheme, or ``zero_start`` without "jacobi".
+        """
         spec = _core.couple(
             [(n, str(p)) for n, p in fmus.items()],
             [(src, dst) for src, dst in connections],
-            [(inst, [(a, tuple(t)) for a, t in al.items()]) for inst, al in (aliases or {}).items()],
+            [
+                (inst, [(a, cast("tuple[str, float, float]", tuple(t))) for a, t in al.items()])
+                for inst, al in (aliases or {}).items()
+            ],
             list(no_feedthrough),
         )
         return cls(spec, scheme=scheme, zero_start=zero_start)
 
     # ------------------------------------------------------------------ set up
-    def _starts(self, start_values) -> list[list[tuple[str, object]]]:
+    def _starts(self, start_values: StartValues | None) -> list[list[tuple[str, Any]]]:
         """Start values as the FMUs take them: the spec's (None), a spec's ``starts`` (a list per
         component), or ``start_values`` {instance: {name: value}} by name or alias (through an
         alias: (value - offset) / factor)."""
@@ -249,7 +358,7 @@ class System:
             return self.spec.starts
         if isinstance(start_values, list):
             return start_values
-        out: list[list[tuple[str, object]]] = [[] for _ in self._by_index]
+        out: list[list[tuple[str, Any]]] = [[] for _ in self._by_index]
         for inst, values in start_values.items():
             if inst not in self.components:
                 raise MasterError(f"start values for unknown FMU instance {inst!r}")
@@ -262,21 +371,53 @@ class System:
                 out[c].append((var, value))
         return out
 
-    def initialize(self, start_values=None, start_time: float | None = None):
+    def initialize(self, start_values: StartValues | None = None, start_time: float | None = None) -> None:
         """Instantiate every FMU, apply the start values, initialise the coupled system.
 
         In initialization mode the connected values are passed on once in the step loop's
         order, so an FMU that computes its initial state from its inputs (the controller's
-        bumpless start) sees its neighbours' initial outputs."""
+        bumpless start) sees its neighbours' initial outputs.
+
+        Parameters
+        ----------
+        start_values : mapping or list, optional
+            None: the spec's start values. A spec's ``starts`` (a list per component, in the
+            FMUs' own names and units), or ``{instance: {name: value}}`` by name or alias
+            (through an alias the value is in the alias's unit, and the FMU gets
+            (value - offset) / factor): these instead of the spec's, not in addition.
+        start_time : float, optional
+            The start time [s]; by default the spec's.
+
+        Raises
+        ------
+        MasterError
+            For a failed FMI call (with the FMU's message), start values for an unknown
+            instance or variable, a conversion on a variable that is not Real.
+        """
         starts = self._starts(start_values)
         for comp in self._by_index:
             if comp.slave is None:
                 comp.instantiate()
         self._initialize(starts, self.spec.times[0] if start_time is None else start_time)
 
-    def reset(self, start_values=None, start_time: float | None = None):
-        """Run again with new start values on the same instances (fmi2Reset): the run that
-        follows is the run a fresh System gives, bit for bit."""
+    def reset(self, start_values: StartValues | None = None, start_time: float | None = None) -> None:
+        """Run again with new start values on the same instances (fmi2Reset).
+
+        The run that follows is the run a fresh System gives, bit for bit; an FMU not yet
+        instantiated is instantiated.
+
+        Parameters
+        ----------
+        start_values : mapping or list, optional
+            As for :meth:`initialize`: None for the spec's.
+        start_time : float, optional
+            The start time [s]; by default the spec's.
+
+        Raises
+        ------
+        MasterError
+            As for :meth:`initialize`, and for a failed fmi2Reset.
+        """
         starts = self._starts(start_values)
         for comp in self._by_index:
             if comp.slave is None:
@@ -287,33 +428,33 @@ class System:
                 comp.call("fmi2Reset", comp.slave.reset)
         self._initialize(starts, self.spec.times[0] if start_time is None else start_time)
 
-    def _initialize(self, starts, start_time: float):
+    def _initialize(self, starts: list[list[tuple[str, Any]]], start_time: float) -> None:
         for i in self.spec.order:
             comp = self._by_index[i]
-            comp.call("fmi2SetupExperiment", comp.slave.setupExperiment, None, start_time)
+            comp.call("fmi2SetupExperiment", comp._live().setupExperiment, None, start_time)
             for name, value in starts[i]:
                 comp.call(f"setting the start value of {name}", comp.set_value, name, value)
         for i in self.spec.order:
             comp = self._by_index[i]
-            comp.call("fmi2EnterInitializationMode", comp.slave.enterInitializationMode)
+            comp.call("fmi2EnterInitializationMode", comp._live().enterInitializationMode)
         layout, _ = self._plan([])
         self._exchange(layout, [np.zeros(max(1, len(outs))) for outs, _ in layout], start_time)
         for i in self.spec.order:
             comp = self._by_index[i]
-            comp.call("fmi2ExitInitializationMode", comp.slave.exitInitializationMode)
+            comp.call("fmi2ExitInitializationMode", comp._live().exitInitializationMode)
             comp.initialized = True
         self.time = start_time
         self._clock = (start_time, 0, None)
         self._stepped = False
 
-    def _plan(self, record: Sequence[str]):
+    def _plan(self, record: Sequence[str]) -> tuple[_Layout, _Cols]:
         """Per component (in the step loop's order): its outputs read (connected, then
         recorded) and its edges; plus, per recorded name, (component position, column, conversion)."""
         key = tuple(record)
         if self._layout is not None and self._layout[0] == key:
             return self._layout[1]
         outs: list[list[str]] = [[] for _ in self._by_index]
-        pairs: dict[tuple[int, int], list] = {}
+        pairs: dict[tuple[int, int], list[tuple[str, str, tuple[Conv, Conv]]]] = {}
         for s, sv, d, dv, to_base, from_base in self.spec.links:
             pairs.setdefault((s, d), []).append((sv, dv, (to_base, from_base)))
         edges: list[list[_Edges]] = [[] for _ in self._by_index]
@@ -322,7 +463,7 @@ class System:
             outs[s].extend(sv for sv, _, _ in links)
             dst = self._by_index[d]
             edges[s].append(_Edges(dst, [dst.vr(dv) for _, dv, _ in links], offset, [c for _, _, c in links]))
-        cols = []
+        cols: _Cols = []
         for name in record:
             c, var, conv = self.spec.resolve(name)
             if self._by_index[c].variables[var].type != "Real":
@@ -330,14 +471,14 @@ class System:
             if var not in outs[c]:
                 outs[c].append(var)
             cols.append((self.spec.order.index(c), outs[c].index(var), conv))
-        layout = []
+        layout: _Layout = []
         for i in self.spec.order:
             comp = self._by_index[i]
             layout.append((outs[i], (comp, _vrs([comp.vr(n) for n in outs[i]]), edges[i])))
         self._layout = (key, (layout, cols))
-        return self._layout[1]
+        return layout, cols
 
-    def _exchange(self, layout, rows, t: float):
+    def _exchange(self, layout: _Layout, rows: Sequence[NDArray[np.float64]], t: float) -> None:
         """One exchange in the step loop's order: each FMU's outputs into its row, then the
         inputs they feed (in initialization mode)."""
         for (outs, (comp, vr, edges)), row in zip(layout, rows):
@@ -346,7 +487,7 @@ class System:
             self._feed(edges, row, row.ctypes.data, t)
 
     @staticmethod
-    def _feed(edges, row, row_addr: int, t: float):
+    def _feed(edges: list[_Edges], row: NDArray[np.float64], row_addr: int, t: float) -> None:
         for e in edges:
             if e.conversions is None:
                 st = e.dst.set_real(e.dst.c, e.vr_addr, e.n, row_addr + 8 * e.offset)
@@ -358,12 +499,37 @@ class System:
                 e.dst.check(st, "fmi2SetReal", t)
 
     # ------------------------------------------------------------------ run
-    def run(self, stop_time: float, step_size: float, record: Sequence[str] = ()) -> np.ndarray:
-        """Simulate from the current time to ``stop_time``: one row per communication point,
-        both ends included, each holding the values after that point's exchange. Points are
-        ``t0 + k step_size`` with k counted from where a run with this step began (a run in
-        pieces meets the same floating-point times); a stop time off that grid ends with a
-        shorter step that ends exactly at it."""
+    def run(self, stop_time: float, step_size: float, record: Sequence[str] = ()) -> NDArray[np.void]:
+        """Simulate from the current time to ``stop_time``.
+
+        One row per communication point, both ends included, each holding the values after
+        that point's exchange. Points are ``t0 + k step_size`` with k counted from where a run
+        with this step began (a run in pieces meets the same floating-point times); a stop
+        time off that grid ends with a shorter step that ends exactly at it.
+
+        Parameters
+        ----------
+        stop_time : float
+            The end [s], not before the current time.
+        step_size : float
+            The communication step [s], positive.
+        record : sequence of str, default ()
+            The names to record, ``<instance>.<variable>`` or an alias (in the alias's unit);
+            Real variables only.
+
+        Returns
+        -------
+        numpy.ndarray
+            A structured array: ``time`` [s] and one column per recorded name.
+
+        Raises
+        ------
+        MasterError
+            Before :meth:`initialize`; for a failed FMI call (its status, the time and the
+            FMU's message); for an unknown name or one that is not Real.
+        ValueError
+            For a step that is not positive, or a stop time before the current time.
+        """
         if self.time is None:
             raise MasterError("initialize() first")
         if not step_size > 0:
@@ -388,9 +554,30 @@ class System:
         self._clock, self.time = (stop_time, 0, None), stop_time
         return out
 
-    def run_points(self, times: Sequence[float], record: Sequence[str] = ()) -> np.ndarray:
-        """Simulate along the communication points ``times`` (the first is the current time,
-        increasing): a variable-step master, each step ``times[k+1] - times[k]``."""
+    def run_points(self, times: Sequence[float], record: Sequence[str] = ()) -> NDArray[np.void]:
+        """Simulate along the communication points ``times``: a variable-step master.
+
+        Each step is ``times[k+1] - times[k]``; the rows are as :meth:`run` gives them.
+
+        Parameters
+        ----------
+        times : sequence of float
+            The communication points [s]: the first is the current time, then increasing.
+        record : sequence of str, default ()
+            The names to record, as for :meth:`run`.
+
+        Returns
+        -------
+        numpy.ndarray
+            A structured array: ``time`` (the points) and one column per recorded name.
+
+        Raises
+        ------
+        MasterError
+            Before :meth:`initialize`; for a failed FMI call; for a name that cannot be recorded.
+        ValueError
+            For a first point that is not the current time, or points that do not increase.
+        """
         if self.time is None:
             raise MasterError("initialize() first")
         points = np.asarray(times, dtype=np.float64)
@@ -403,7 +590,7 @@ class System:
         self._clock, self.time = (float(points[-1]), 0, None), float(points[-1])
         return out
 
-    def _run(self, times: np.ndarray, steps: np.ndarray, record: Sequence[str]) -> np.ndarray:
+    def _run(self, times: NDArray[np.float64], steps: NDArray[np.float64], record: Sequence[str]) -> NDArray[np.void]:
         layout, cols = self._plan(record)
         rows = [np.zeros((len(times), max(1, len(outs)))) for outs, _ in layout]
         if self.scheme == "gauss-seidel":
@@ -417,7 +604,13 @@ class System:
             out[name] = x if conv is None else x * conv[0] + conv[1]
         return out
 
-    def _gauss_seidel(self, layout, rows, times, steps):
+    def _gauss_seidel(
+        self,
+        layout: _Layout,
+        rows: list[NDArray[np.float64]],
+        times: NDArray[np.float64],
+        steps: NDArray[np.float64],
+    ) -> None:
         """At each point, FMU by FMU in order: read its outputs into row k of its array, set the
         inputs they feed straight from that row; then every FMU steps."""
         loop = [
@@ -444,7 +637,13 @@ class System:
                 if st > 1:
                     comp.check(st, "fmi2DoStep", t)
 
-    def _jacobi(self, layout, rows, times, steps):
+    def _jacobi(
+        self,
+        layout: _Layout,
+        rows: list[NDArray[np.float64]],
+        times: NDArray[np.float64],
+        steps: NDArray[np.float64],
+    ) -> None:
         """Every FMU steps, then all outputs are read and passed on: each connection carries
         the previous point's value (0 into the first step with ``zero_start``)."""
         loop = [
@@ -472,38 +671,112 @@ class System:
                 comp.check(comp.do_step(comp.c, t, h, 0), "fmi2DoStep", t)
 
     # ------------------------------------------------------------------ state
-    def get_state(self):
-        """Save every FMU's state (fmi2GetFMUstate) and the master's clock."""
-        states = {}
+    def get_state(self) -> SystemState:
+        """Save every FMU's state (fmi2GetFMUstate) and the master's clock.
+
+        Returns
+        -------
+        SystemState
+            ``{"time", "clock", "fmu"}``: give it to :meth:`set_state` to go back to this
+            point (as often as wanted), and to :meth:`free_state` when done.
+
+        Raises
+        ------
+        MasterError
+            For an FMU that cannot get and set its state, or one not instantiated.
+        """
+        states: dict[str, Any] = {}
         for name, comp in self.components.items():
             if not comp.model_description.coSimulation.canGetAndSetFMUstate:
                 raise MasterError(f"{name} cannot get and set its FMU state")
             states[name] = comp._live().getFMUstate()
         return {"time": self.time, "clock": self._clock, "fmu": states}
 
-    def set_state(self, state):
+    def set_state(self, state: SystemState) -> None:
+        """Go back to a state saved by :meth:`get_state` (fmi2SetFMUstate and the clock).
+
+        Parameters
+        ----------
+        state : SystemState
+            What :meth:`get_state` gave, not yet freed.
+
+        Raises
+        ------
+        MasterError
+            For an FMU not instantiated.
+        """
         for name, s in state["fmu"].items():
             self.components[name]._live().setFMUstate(s)
         self.time, self._clock = state["time"], state["clock"]
 
-    def free_state(self, state):
+    def free_state(self, state: SystemState) -> None:
+        """Free the FMU states of a saved state (fmi2FreeFMUstate).
+
+        Parameters
+        ----------
+        state : SystemState
+            What :meth:`get_state` gave; not to be used again.
+
+        Raises
+        ------
+        MasterError
+            For an FMU not instantiated.
+        """
         for name, s in state["fmu"].items():
             self.components[name]._live().freeFMUstate(s)
 
     # ------------------------------------------------------------------ misc
-    def get(self, name: str):
-        """The current value of ``<instance>.<name>`` (through an alias: in the alias's unit)."""
+    def get(self, name: str) -> Raw:
+        """The current value of ``<instance>.<name>`` (through an alias: in the alias's unit).
+
+        Parameters
+        ----------
+        name : str
+            ``<instance>.<variable>``, or an alias.
+
+        Returns
+        -------
+        float, int, bool or str
+            The value, typed as the FMU declares the variable (Real, Integer or Enumeration,
+            Boolean, String).
+
+        Raises
+        ------
+        MasterError
+            For an unknown name, or an FMU not instantiated.
+        """
         c, var, conv = self.spec.resolve(name)
         x = self._by_index[c].get_value(var)
-        return x if conv is None else x * conv[0] + conv[1]
+        return x if conv is None else float(x) * conv[0] + conv[1]
 
-    def set(self, name: str, value):
-        """Set ``<instance>.<name>`` between two steps (through an alias: ``value`` in the alias's
-        unit), typed as the FMU declares it."""
+    def set(self, name: str, value: Raw) -> None:
+        """Set ``<instance>.<name>`` between two steps, typed as the FMU declares it.
+
+        Parameters
+        ----------
+        name : str
+            ``<instance>.<variable>``, or an alias.
+        value : float, int, bool or str
+            The value (through an alias: ``value`` in the alias's unit): a Real takes
+            ``float(value)``, an Integer ``int(value)``, a Boolean a bool, a String ``str(value)``.
+
+        Raises
+        ------
+        MasterError
+            For an unknown name, or an FMU not instantiated.
+        TypeError
+            For a bool given to an Integer, or a value that is not a bool given to a Boolean.
+        """
         c, var, conv = self.spec.resolve(name)
-        self._by_index[c].set_value(var, value if conv is None else (value - conv[1]) / conv[0])
+        self._by_index[c].set_value(var, value if conv is None else (float(value) - conv[1]) / conv[0])
 
-    def terminate(self):
+    def terminate(self) -> None:
+        """Terminate and free every FMU, in the reverse of the step loop's order.
+
+        An instance in error that refuses fmi2Terminate is freed all the same; the FMUs'
+        extracted files are removed. A second call does nothing; :meth:`initialize` starts
+        the system again.
+        """
         for name in reversed(self.order):
             self.components[name].free()
         self.time = None
@@ -511,5 +784,5 @@ class System:
     def __enter__(self) -> System:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.terminate()

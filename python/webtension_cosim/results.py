@@ -9,11 +9,16 @@ them with pyarrow, and ``read_table(path).to_pandas()`` gives a DataFrame.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import ResumeError
 
+if TYPE_CHECKING:
+    import pyarrow as pa
+    from _typeshed import StrPath
 
-def read_table(path):
+
+def read_table(path: StrPath) -> pa.Table:
     """A result table (pyarrow.Table), its metadata kept (study, units, fixed values)."""
     import pyarrow.parquet as pq
 

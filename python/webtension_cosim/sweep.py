@@ -18,10 +18,26 @@ from __future__ import annotations
 import math
 import os
 import sys
+from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING, TypeAlias, TypeVar
 
 from .errors import StudyError
 from .spec import Study, plan
 from .worker import FMURef, Runner, run_batch
+
+if TYPE_CHECKING:
+    import pyarrow as pa
+    from _typeshed import StrPath
+    from distributed import Client, LocalCluster
+    from tqdm import tqdm
+
+    from . import _core
+    from ._core import RowDict, RunDict, Trajectory
+
+    #: What a run gives: its row of the result table and its trajectory (the study's record).
+    _Outcome: TypeAlias = tuple[RowDict, Trajectory | None]
+
+_T = TypeVar("_T")
 
 #: A study of at most this many runs to do, with no scheduler given, runs in this process: a
 #: local cluster takes longer to start than such a study takes to run.
@@ -32,7 +48,7 @@ class ClusterLost(RuntimeError):
     """The scheduler or the connection to it went away mid-study (the study can be resumed)."""
 
 
-def _progress(total, initial, enabled):
+def _progress(total: int, initial: int, enabled: bool | None) -> tqdm:
     from tqdm import tqdm
 
     return tqdm(
@@ -46,7 +62,7 @@ def _progress(total, initial, enabled):
     )
 
 
-def _client(workers, scheduler):
+def _client(workers: int | None, scheduler: str | None) -> tuple[Client, LocalCluster | None]:
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -65,21 +81,21 @@ def _client(workers, scheduler):
     return Client(cluster), cluster
 
 
-def _batches(items, size):
+def _batches(items: list[_T], size: int) -> Iterator[list[_T]]:
     for i in range(0, len(items), size):
         yield items[i : i + size]
 
 
 def sweep(
     study: Study,
-    out,
+    out: StrPath,
     *,
     workers: int | None = None,
     scheduler: str | None = None,
     engine: str = "fmpy",
-    plant=None,
-    controller=None,
-    plant_map=None,
+    plant: StrPath | None = None,
+    controller: StrPath | None = None,
+    plant_map: StrPath | None = None,
     assume_no_feedthrough: bool | None = None,
     progress: bool | None = None,
     batch_size: int | None = None,
@@ -87,15 +103,86 @@ def sweep(
     flush_rows: int = 16,
     flush_seconds: float = 2.0,
     reuse: bool = True,
-    log=None,
-):
+    log: Callable[[str], object] | None = None,
+) -> pa.Table:
     """Run every run of ``study`` that ``out`` has no row for; the study's table (pyarrow).
 
-    ``workers``: processes of a local cluster (default: one per core); ``scheduler``: the
-    address of an existing Dask scheduler instead; ``engine``: "fmpy" or "native".
-    ``progress``: None shows a bar on a terminal only. Rows are written every ``flush_rows``
-    rows or ``flush_seconds``. Raises StudyError or PlantError before any run (nothing is
-    written then) and ResumeError for an ``out`` of another study.
+    The core plans the study (its runs, their ids, every check before any run) and keeps its
+    result table: rows are written to ``<out>.parts`` as they arrive, and the same call after
+    an interruption runs only the runs without a row (docs/studies.md, "Results and
+    resuming"). The runs go to a local Dask cluster of single-threaded worker processes, to an
+    existing one (``scheduler``), or, for a study of at most ``IN_PROCESS_RUNS`` runs to do and
+    no scheduler, run in this process. A run that fails is a row with its error.
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    out : str or os.PathLike
+        The result table (Parquet); its parts folder is ``<out>.parts``, the recorded
+        trajectories go to ``<out>.trajectories``.
+    workers : int, optional
+        Processes of a local cluster (default: one per core).
+    scheduler : str, optional
+        The address of an existing Dask scheduler instead (``"tcp://HOST:8786"``).
+    engine : {"fmpy", "native"}, default "fmpy"
+        The engine of every run: the FMPy engine (the reference) or the core's.
+    plant, controller : str or os.PathLike, optional
+        The FMUs, instead of the study's (which default to the rule of
+        :mod:`webtension_cosim.fmus`).
+    plant_map : str or os.PathLike, optional
+        The plant's mapping file, instead of the study's.
+    assume_no_feedthrough : bool, optional
+        Take the plant's outputs as free of its inputs; None: the study's.
+    progress : bool, optional
+        Show a progress bar; None shows a bar on a terminal only.
+    batch_size : int, optional
+        Runs per Dask task; by default up to 4, fewer when there are few runs per worker.
+    retry_failed : bool, default False
+        Run again the runs whose row is ``failed``, too.
+    flush_rows : int, default 16
+        Rows are written every ``flush_rows`` rows or ``flush_seconds``.
+    flush_seconds : float, default 2.0
+        Rows are written every ``flush_seconds`` [s] or ``flush_rows`` rows.
+    reuse : bool, default True
+        Reuse each worker's FMU instances from run to run (fmi2Reset); False: fresh ones.
+    log : callable, optional
+        Takes each message for people (the plant check's summary, what a resume skips, an
+        interruption); by default they are printed to stderr.
+
+    Returns
+    -------
+    pyarrow.Table
+        The study's table, read back from ``out``: one row per run, in run order
+        (docs/studies.md, "The result table"), its metadata kept.
+
+    Raises
+    ------
+    StudyError
+        Before any run (nothing is written then): every problem of the study; a study without
+        runs.
+    PlantError
+        Before any run: a plant that does not meet the plant contract.
+    ResumeError
+        For an ``out`` of another study (or another version of its FMUs).
+    ClusterLost
+        When the scheduler or the connection to it goes away mid-study; the rows so far are
+        kept, and the same call (with a running scheduler) finishes the study.
+    FileNotFoundError
+        For an FMU that is not found.
+
+    Examples
+    --------
+    A study of two runs runs in this process:
+
+    >>> import os, tempfile
+    >>> study = Study.grid("Case4", {"controller.C_hat": ["0.8x", "1.2x"]}, stop_time=1.0)
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     table = sweep(study, os.path.join(folder, "study.parquet"), progress=False)
+    >>> table.num_rows, table.column("status").to_pylist()
+    (2, ['ok', 'ok'])
+    >>> table.column_names[:3]
+    ['run_id', 'run_index', 'controller.C_hat']
     """
     log = log or (lambda msg: print(msg, file=sys.stderr))
     p = plan(study, plant, controller, plant_map, assume_no_feedthrough)
@@ -113,7 +200,7 @@ def sweep(
         log(f"{out}: {n_done} of {len(runs)} runs have a row already; running the other {len(todo)}")
     bar = _progress(len(runs), n_done, progress)
 
-    def keep(rows):
+    def keep(rows: list[_Outcome]) -> int:
         failures = 0
         for row, trajectory in rows:
             failures += row["status"] != "ok"
@@ -153,7 +240,16 @@ def sweep(
     return read_table(out)
 
 
-def _distributed(p, todo, keep, workers, scheduler, engine, reuse, batch_size) -> int:
+def _distributed(
+    p: _core.Plan,
+    todo: list[RunDict],
+    keep: Callable[[list[_Outcome]], int],
+    workers: int | None,
+    scheduler: str | None,
+    engine: str,
+    reuse: bool,
+    batch_size: int | None,
+) -> int:
     """The runs of ``todo`` on a Dask cluster, their rows to ``keep`` as they arrive; the
     number that failed."""
     from concurrent.futures import CancelledError

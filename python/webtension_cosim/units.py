@@ -7,15 +7,21 @@ si("1.2x", "N", base=4.9)   # 5.88
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 from . import _core
 from .errors import UnitError
+
+if TYPE_CHECKING:
+    from ._core import Raw
 
 G = 9.80665  # standard gravity [m/s²]: 1 kgf = G N
 
 _BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
-def si(value, unit: str | None = None, base: float | None = None) -> float:
+def si(value: Raw, unit: str | None = None, base: float | None = None) -> float:
     """The SI value of ``value``: a number is SI already; a string is a number with a unit of
     the table ("0.5 kgf"), which must fit ``unit``, or a factor ("1.2x") of ``base``.
     Raises UnitError naming the value."""
@@ -27,13 +33,13 @@ def table() -> dict[str, tuple[float, float, tuple[int, ...]]]:
     return {name: (factor, offset, tuple(dims)) for name, factor, offset, dims in _core.units_table()}
 
 
-def describe_dims(dims) -> str:
+def describe_dims(dims: Sequence[int]) -> str:
     """Base-unit exponents as a person reads them: "kg m s^-2"."""
     parts = [b if e == 1 else f"{b}^{e}" for b, e in zip(_BASE, dims) if e]
     return " ".join(parts) or "1"
 
 
-def newton(value) -> float:
+def newton(value: Raw) -> float:
     """A tension in newtons (a number, or a string with a force unit)."""
     return si(value, "N")
 

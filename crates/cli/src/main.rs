@@ -87,8 +87,9 @@ struct CheckPlantArgs {
     preload: Vec<PathBuf>,
 }
 
-/// `webtension check-plant`: the report on stdout; exit 0 (meets the contract), 1 (does not),
-/// 2 (a file that does not exist or cannot be read, a library that cannot be loaded).
+/// `webtension check-plant`: the report on stdout; exit 0 (meets the contract), 2 (does not: a
+/// run of it would be refused; a file that does not exist or cannot be read, a library that
+/// cannot be loaded).
 fn check_plant(args: &CheckPlantArgs) -> ExitCode {
     use webtension_core::{contract, trial};
     let fail = |e: &dyn std::fmt::Display| {
@@ -119,7 +120,7 @@ fn check_plant(args: &CheckPlantArgs) -> ExitCode {
     if report.ok() {
         ExitCode::SUCCESS
     } else {
-        ExitCode::from(1)
+        ExitCode::from(2)
     }
 }
 

@@ -1,6 +1,6 @@
 //! `webtension check-plant`: the report of the core's checker on stdout, the exit status of
-//! `webtension-cosim check-plant` (0 meets the contract, 1 does not, 2 a file that does not
-//! exist). Needs dist/ (`./build-fmu`); skipped without it unless WEBTENSION_REQUIRE_FMUS=1.
+//! `webtension-cosim check-plant` (0 meets the contract, 2 does not or a file does not exist).
+//! Needs dist/ (`./build-fmu`); skipped without it unless WEBTENSION_REQUIRE_FMUS=1.
 
 use std::process::Command;
 use webtension_core::{contract, trial};
@@ -35,13 +35,13 @@ fn webplant_meets_the_contract_and_the_report_is_the_cores() {
 }
 
 #[test]
-fn a_plant_that_does_not_meet_the_contract_exits_with_1_and_files_that_do_not_exist_with_2() {
+fn a_plant_that_does_not_meet_the_contract_and_files_that_do_not_exist_exit_with_2() {
     let Some(plant) = common::fmu("WebPlant") else { return };
     let dir = tempfile::tempdir().unwrap();
     let map = dir.path().join("m.toml");
     std::fs::write(&map, "[variables]\ntension = \"web_tension\"\n").unwrap();
     let (code, out, _) = check_plant(&[plant.as_os_str(), "--map".as_ref(), map.as_os_str()]);
-    assert_eq!(code, 1, "{out}");
+    assert_eq!(code, 2, "{out}");
     let report = contract::check_plant(&plant, Some(&map), false).unwrap();
     assert_eq!(out, report.text() + "\n");
     assert_eq!(

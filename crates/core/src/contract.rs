@@ -500,6 +500,25 @@ pub enum ContractError {
     },
 
     // ---------------------------------------------------------------- the trial ([`super::trial`])
+    /// A ratio of the trial (measured over expected) that lies near a unit factor: a variable in
+    /// another unit than the contract's.
+    #[error(
+        "trial: {check} is {} of the expected: {looks_like}; declare its unit (or a factor) in the \
+         mapping file",
+        py_g(*ratio, 4, false)
+    )]
+    ScaleError {
+        /// The check.
+        check: &'static str,
+        /// The variable most likely at fault.
+        variable: &'static str,
+        /// The ratio found.
+        ratio: f64,
+        /// The unit factor it lies near.
+        factor: f64,
+        /// The unit it looks like ("omega_u looks like rpm: ×0.1047").
+        looks_like: String,
+    },
     /// The model failed in the trial (an FMI call, the master's set-up).
     #[error("trial: the model failed: {message}")]
     TrialFailed {
@@ -643,6 +662,7 @@ impl ContractError {
             SpeedSign { speed, .. } => Some(speed),
             TensionAtStart { .. } | TensionRose { .. } => Some("tension"),
             UuDoesNotBrake { .. } => Some("u_u"),
+            ScaleError { variable, .. } => Some(variable),
             UrDoesNotDrive { .. } => Some("u_r"),
             _ => None,
         }

@@ -4,8 +4,8 @@
 //! | status | meaning |
 //! |---|---|
 //! | 0 | everything asked for was done |
-//! | 1 | work was done, but not all of it succeeded: a run failed (the message is its FMU's), some runs of a study failed (their rows say why), the cluster went away mid-study, or `check-plant` found that the model does not meet the contract |
-//! | 2 | refused before anything ran: a bad option or value, a file that is missing or unreadable, a study or plant refused, a result table of another study |
+//! | 1 | work was done, but not all of it succeeded: a run failed (the message is its FMU's), some runs of a study failed (their rows say why), or the cluster went away mid-study |
+//! | 2 | refused before anything ran: a bad option or value, a file that is missing or unreadable, a study or plant refused (`check-plant`: the model does not meet the contract, so a run of it would be refused), a result table of another study |
 //! | 130 | interrupted (Ctrl-C); what was done so far is kept |
 
 /// Why a command did not end with status 0.

@@ -83,7 +83,8 @@ pub enum PairError {
 
 impl Pair {
     /// The pair of `plant` (checked against the plant contract, through the mapping file `map`
-    /// if given, as every study and run is) and `controller`, with the check's report (its
+    /// if given, as every study and run is; a plant other than WebPlant also by the trial,
+    /// [`crate::trial::couple_tried`]) and `controller`, with the check's report (its
     /// [`Report::summary`] is what to tell people about a third-party plant).
     pub fn checked(
         plant: &Path,
@@ -91,7 +92,7 @@ impl Pair {
         map: Option<&Path>,
         assume_no_feedthrough: bool,
     ) -> Result<(Pair, Report), PairError> {
-        let (coupling, report) = contract::couple(plant, map, assume_no_feedthrough)?;
+        let (coupling, report) = crate::trial::couple_tried(plant, map, assume_no_feedthrough, controller)?;
         let pair = Pair::open(plant, controller, coupling.master_aliases(), coupling.no_feedthrough)?;
         Ok((pair, report))
     }

@@ -250,12 +250,19 @@ pub struct Options {
 /// against the contract as `webtension-cosim` checks it ([`super::contract::couple`]), every
 /// problem of a plant that does not meet it listed, each naming the variable.
 /// `assume_no_feedthrough`: the plant's outputs are taken as free of its inputs.
+/// With a `controller` FMU in the system, a plant other than WebPlant is also run through the
+/// checker's trial ([`super::trial::couple_tried`]).
 pub fn plant_coupling(
     plant: &Component,
     map: &std::path::Path,
     assume_no_feedthrough: bool,
+    controller: Option<&std::path::Path>,
 ) -> Result<super::contract::Aliases, SetupError> {
-    Ok(super::contract::couple(&plant.path, Some(map), assume_no_feedthrough).map(|(c, _)| c.master_aliases())?)
+    let (coupling, _) = match controller {
+        Some(c) => super::trial::couple_tried(&plant.path, Some(map), assume_no_feedthrough, c)?,
+        None => super::contract::couple(&plant.path, Some(map), assume_no_feedthrough)?,
+    };
+    Ok(coupling.master_aliases())
 }
 
 /// A system ready to initialise.
@@ -505,7 +512,8 @@ pub fn prepare(opts: &Options) -> Result<Prepared, SetupError> {
         let mut c = Component::open(name, path)?;
         c.no_feedthrough = opts.no_feedthrough.contains(name);
         if let Some(map) = opts.map.as_ref().filter(|_| name == "plant") {
-            c.aliases = plant_coupling(&c, map, opts.no_feedthrough.contains(name))?;
+            let controller = fmus.iter().find(|(n, _)| n == "controller").map(|(_, p)| p.as_path());
+            c.aliases = plant_coupling(&c, map, opts.no_feedthrough.contains(name), controller)?;
         }
         components.push(c);
     }

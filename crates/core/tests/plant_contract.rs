@@ -553,7 +553,13 @@ fn the_trial_passes_for_ours_and_the_examples() {
     {
         let mut r = check(fmu, m, assume);
         run_trial(&mut r, fmu, Some(&controller(p)));
-        assert!(r.ok() && r.trial.len() == 6, "{}", r.text());
+        assert!(r.ok() && r.trial.len() >= 12, "{}", r.text());
+        assert!(r.warnings.iter().all(|w| !w.starts_with("trial:")), "{}", r.text());
+        // every consistency ratio of ours and the examples is 1 within 0.5 %
+        for l in &r.trial[7..] {
+            let ratio: f64 = l.split_whitespace().last().unwrap().parse().unwrap();
+            assert!((ratio - 1.0).abs() < 5e-3, "{l}");
+        }
         assert_eq!(
             r.trial[1].split_whitespace().collect::<Vec<_>>(),
             "at t = 0: theta_u = 0, theta_r = 0, omega_u = 0, omega_r = 0".split_whitespace().collect::<Vec<_>>()
@@ -690,4 +696,60 @@ fn the_reports_are_the_python_checkers_byte_for_byte() {
         std::fs::write(&golden, serde_json::to_string_pretty(&cases).unwrap() + "\n").unwrap();
     }
     assert!(failed.is_empty(), "{}", failed.join("\n\n"));
+}
+
+#[test]
+fn the_trial_refuses_a_unit_scale_error_naming_the_variable_and_the_unit_it_looks_like() {
+    let Some(p) = plants() else { return };
+    let _running = RUNNING.lock().unwrap_or_else(|e| e.into_inner());
+    // PyWebPlant declares no units: a mapping that converts a variable it should not, or
+    // that misses a conversion, is the unit error a third-party model makes
+    let cases = [
+        ("u_u = { name = \"u_u\", unit = \"mV\" }", "u_u", 1e3, "u_u looks like mV: ×1000 too strong"),
+        (
+            "omega_u = { name = \"omega_u\", factor = 9.549296585513721 }",
+            "omega_u",
+            0.1,
+            "omega_u looks like rpm: ×0.1047",
+        ),
+        (
+            "tension = { name = \"tension\", factor = 0.001 }\ntension_0 = { name = \"tension_0\", factor = 0.001 }",
+            "tension",
+            1e3,
+            "tension looks like kN: ×1000",
+        ),
+        ("R_u = { name = \"R_u\", factor = 1000 }", "R_u", 1e-3, "R_u looks like mm: ×0.001"),
+        (
+            "theta_u = { name = \"theta_u\", factor = 57.29577951308232 }",
+            "theta_u",
+            57.3,
+            "theta_u looks like degrees: ×0.01745",
+        ),
+    ];
+    for (i, (entry, variable, near, says)) in cases.into_iter().enumerate() {
+        let m = write(p, &format!("scale{i}.toml"), &format!("[variables]\n{entry}\n"));
+        let mut r = check(&p.py, Some(&m), true);
+        assert!(r.ok(), "{}", r.text());
+        run_trial(&mut r, &p.py, Some(&controller(p)));
+        let found: Vec<&ContractError> =
+            r.problems.iter().filter(|e| matches!(e, ContractError::ScaleError { .. })).collect();
+        assert_eq!(found.len(), 1, "{entry}: {}", r.text());
+        let ContractError::ScaleError { variable: v, ratio, looks_like, .. } = found[0] else { unreachable!() };
+        assert_eq!(*v, variable, "{entry}");
+        assert!((ratio / near).max(near / ratio) < 1.5, "{entry}: ratio {ratio}");
+        assert!(looks_like.contains(says), "{entry}: {looks_like}");
+        assert!(r.coupling.is_none(), "refused");
+        // and a run on it is refused before it starts, with the same problem
+        let e = webtension_core::trial::couple_tried(&p.py, Some(&m), true, &controller(p)).unwrap_err();
+        assert!(e.to_string().contains(says), "{e}");
+    }
+    // a drive twice as strong is another plant, not a unit error: it passes; five times as
+    // strong passes with a warning
+    for (factor, warned) in [(0.5, false), (0.2, true)] {
+        let m = write(p, "stronger.toml", &format!("[variables]\nu_u = {{ name = \"u_u\", factor = {factor} }}\n"));
+        let mut r = check(&p.py, Some(&m), true);
+        run_trial(&mut r, &p.py, Some(&controller(p)));
+        assert!(r.ok(), "{}", r.text());
+        assert_eq!(r.warnings.iter().any(|w| w.starts_with("trial: u_u's torque")), warned, "{}", r.text());
+    }
 }
