@@ -28,7 +28,7 @@ import pyarrow.compute as pc
 
 from webtension_cosim.spec import Axis, Study
 from webtension_cosim.study import ensure_fmus
-from webtension_cosim.sweep import sweep
+from webtension_cosim.sweeps import sweep
 
 
 def mismatch_study(n_b=5, n_c=5, n_t=8) -> Study:

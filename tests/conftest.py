@@ -3,12 +3,17 @@ memo of simulated scenarios for this test session (the package itself caches not
 
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 DIST = Path(os.environ.get("WEBTENSION_DIST", REPO / "dist"))
+
+# The tests run as in an activated venv: the Rust master finds the environment a pythonfmu
+# model needs (pythonfmu, libpython) through VIRTUAL_ENV, as it does for a user who activated it
+os.environ.setdefault("VIRTUAL_ENV", sys.prefix)
 PLANT = DIST / "WebPlant.fmu"
 CONTROLLER = DIST / "TensionController.fmu"
 SSP = DIST / "WebTensionSystem.ssp"

@@ -136,13 +136,21 @@ def libpython() -> str:
     return lib
 
 
-def test_the_pythonfmu_plant_runs_under_the_rust_master(rust_master, ssp_file, controller_fmu, py_plant_fmu, tmp_path):
+@pytest.mark.parametrize("flags", [True, False], ids=["preload", "found"])
+def test_the_pythonfmu_plant_runs_under_the_rust_master(
+    rust_master, ssp_file, controller_fmu, py_plant_fmu, tmp_path, flags
+):
     """pythonfmu's binary embeds the Python of the process that loads it: the Rust master
-    loads libpython first (--preload, RTLD_GLOBAL), with this interpreter's module path."""
+    loads libpython first, with this interpreter's module path: given (--preload,
+    PYTHONHOME/PYTHONPATH), or found without flags (the active environment, VIRTUAL_ENV)."""
     lib = libpython()
     from webtension_cosim.simulation import scenario_start_values
 
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p), PYTHONHOME=sys.base_prefix)
+    if flags:
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p), PYTHONHOME=sys.base_prefix)
+    else:
+        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONHOME", "PYTHONPATH", "WEBTENSION_PYTHON")}
+        env["VIRTUAL_ENV"] = sys.prefix
     out = tmp_path / "py.parquet"
     names = ("plant.tension", "plant.omega_u", "controller.u_u")
     # this plant declares its own nominal friction (C_u, b_u): the case's C_hat, b_hat follow it
@@ -161,8 +169,7 @@ def test_the_pythonfmu_plant_runs_under_the_rust_master(rust_master, ssp_file, c
         f"plant={py_plant_fmu}",
         "--assume-no-feedthrough",
         "plant",
-        "--preload",
-        lib,
+        *(["--preload", lib] if flags else []),
         "--record",
         ",".join(names),
         "--out",
@@ -174,13 +181,22 @@ def test_the_pythonfmu_plant_runs_under_the_rust_master(rust_master, ssp_file, c
     assert_bits_equal(table(out), harness, names)
 
 
-def test_a_pythonfmu_plant_without_libpython_says_to_preload_it(rust_master, ssp_file, py_plant_fmu):
-    """Without --preload the pythonfmu binary cannot resolve Python's symbols: the run fails
-    (exit status 1) with the loader's message and what to do about it."""
-    r = run_rust(rust_master, ssp_file, "--fmu", f"plant={py_plant_fmu}", "--assume-no-feedthrough", "plant")
-    assert r.returncode == 1, (r.returncode, r.stderr)
-    assert "undefined symbol" in r.stderr and "--preload" in r.stderr and "libpython" in r.stderr, r.stderr
-    assert "panicked" not in r.stderr
+def test_a_pythonfmu_plant_without_a_python_environment_is_refused_saying_what_to_give(
+    rust_master, ssp_file, py_plant_fmu, tmp_path
+):
+    """No environment with pythonfmu to be found (an interpreter without it, and no
+    --preload): the run is refused before it starts (exit status 2), with what was tried and
+    what to give instead."""
+    bare = tmp_path / "python"
+    bare.write_text("#!/bin/sh\nexit 3\n")
+    bare.chmod(0o755)
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONHOME", "PYTHONPATH", "VIRTUAL_ENV")}
+    env["WEBTENSION_PYTHON"] = str(bare)
+    r = run_rust(rust_master, ssp_file, "--fmu", f"plant={py_plant_fmu}", "--assume-no-feedthrough", "plant", env=env)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert "a pythonfmu model needs a Python environment with pythonfmu" in r.stderr, r.stderr
+    assert str(bare) in r.stderr and "WEBTENSION_PYTHON" in r.stderr and "--preload" in r.stderr, r.stderr
+    assert "panicked" not in r.stderr and "ran " not in r.stdout
 
 
 def _start_sets(starts: dict) -> list:

@@ -13,7 +13,7 @@ from test_rust_master import rust_master  # noqa: F401 - the fixture
 
 from webtension_cosim.metrics import COLUMNS
 from webtension_cosim.spec import plan, study_from_cli
-from webtension_cosim.sweep import sweep
+from webtension_cosim.sweeps import sweep
 
 C_HAT = ["0.8x", "1.0x", "1.2x"]
 STOP = 2.0

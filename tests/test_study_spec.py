@@ -192,3 +192,24 @@ def test_base_from_an_ssv_file_with_axes_and_points(tmp_path, fmus):
         (40 * 0.001, 1.0 * 0.05),
         (40 * 0.001, 2.0 * 0.05),
     ]
+
+
+def test_every_export_is_the_documented_object_whatever_was_imported_before():
+    """A submodule bound on the package must not hide an export of the same name (the batch
+    module is ``sweeps`` for that reason: ``from webtension_cosim import sweep`` is the function
+    even after the CLI imported its module)."""
+    import importlib
+    import pkgutil
+    import types
+
+    import webtension_cosim
+
+    for m in pkgutil.iter_modules(webtension_cosim.__path__):
+        if m.name == "__main__":  # the command itself, not a module to import
+            continue
+        importlib.import_module(f"webtension_cosim.{m.name}")
+    for name, module in webtension_cosim._EXPORTS.items():
+        value = getattr(webtension_cosim, name)
+        assert not isinstance(value, types.ModuleType), name
+        assert value is getattr(importlib.import_module(f"webtension_cosim.{module}"), name)
+    assert callable(webtension_cosim.sweep) and webtension_cosim.sweep.__module__ == "webtension_cosim.sweeps"

@@ -18,7 +18,7 @@ from webtension_cosim.metrics import COLUMNS, metrics
 from webtension_cosim.scenarios import REFERENCE_KGF, REFERENCE_TOLERANCE_KGF, to_kgf
 from webtension_cosim.simulation import run_spec, structured
 from webtension_cosim.spec import Study, plan, study_from_cli
-from webtension_cosim.sweep import sweep
+from webtension_cosim.sweeps import sweep
 from webtension_cosim.worker import Runner
 
 BIN = Path(sys.executable).parent

@@ -42,7 +42,7 @@ _EXPORTS = {
     "Axis": "spec",
     "Study": "spec",
     "load_study": "spec",
-    "sweep": "sweep",
+    "sweep": "sweeps",
     "fmu_path": "fmus",
     "StudyError": "errors",
     "PlantError": "errors",
@@ -74,7 +74,7 @@ if TYPE_CHECKING:
     from .spec import Axis as Axis
     from .spec import Study as Study
     from .spec import load_study as load_study
-    from .sweep import sweep as sweep
+    from .sweeps import sweep as sweep
 else:
     # At run time the names come from the modules when first used. (Only here, so that a type
     # checker reports a name the package does not export instead of taking it as an object.)

@@ -378,9 +378,9 @@ def reduce_map(tables: dict, outs: dict, plant_info, controller_info, t_ref=T_RE
 
 
 def robustness(out_dir, plant, controller, points=None, workers=None, scheduler=None, progress=None):
-    """Run the map through the batch tools (sweep.py: Dask, resumable) and reduce it; the rows."""
+    """Run the map through the batch tools (sweeps.py: Dask, resumable) and reduce it; the rows."""
     from .fmuinfo import read_model_info
-    from .sweep import sweep
+    from .sweeps import sweep
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

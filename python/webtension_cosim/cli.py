@@ -198,7 +198,7 @@ def _quiet_dask_connection_logs():
 
 def cmd_sweep(args):
     from .errors import ResumeError, StudyError
-    from .sweep import ClusterLost, sweep
+    from .sweeps import ClusterLost, sweep
 
     try:
         study = _study_from_args(args)

@@ -41,6 +41,7 @@ pub mod md;
 pub mod metrics;
 pub mod output;
 pub mod pair;
+pub mod pyhost;
 pub mod pytext;
 pub mod run;
 pub mod setup;

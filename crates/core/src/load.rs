@@ -1,5 +1,6 @@
-//! What loads code into the process beyond the `fmi` crate's own loading of FMU binaries: the
-//! one module of the core that needs `unsafe`.
+//! What loads code into the process beyond the `fmi` crate's own loading of FMU binaries, and
+//! what changes the process's environment for it: the one module of the core that needs
+//! `unsafe`.
 #![allow(unsafe_code)]
 
 /// Loads `lib` into the process for good, its symbols global (the libpython that a
@@ -19,5 +20,34 @@ pub fn preload(lib: &std::path::Path) -> Result<(), String> {
     {
         let _ = lib;
         Err("--preload is for Unix hosts".into())
+    }
+}
+
+/// Whether the process already has the global symbol `name` (e.g. Python's, in a Python host
+/// or after [`preload`]).
+pub fn has_symbol(name: &str) -> bool {
+    #[cfg(unix)]
+    {
+        let this = libloading::os::unix::Library::this();
+        let mut c = name.as_bytes().to_vec();
+        c.push(0);
+        // SAFETY: only the symbol's address is looked up; nothing is called through it.
+        let found = unsafe { this.get::<*const ()>(&c) }.is_ok();
+        std::mem::forget(this);
+        found
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = name;
+        false
+    }
+}
+
+/// Sets the environment variable `key` to `value` unless it is set. Called once, before the
+/// first instance of a pythonfmu model, from the thread that creates it (the masters start
+/// their worker threads after the plant's check has run on the main thread).
+pub fn set_env_if_unset(key: &str, value: &str) {
+    if std::env::var_os(key).is_none() {
+        std::env::set_var(key, value);
     }
 }

@@ -81,6 +81,15 @@ pub enum RunError {
         /// The loader's message.
         reason: String,
     },
+    /// A pythonfmu model, and no Python environment for it in this process
+    /// ([`super::pyhost::ensure`]).
+    #[error("{instance}: {reason}")]
+    PythonHost {
+        /// Instance name.
+        instance: String,
+        /// What was tried, and what to give instead.
+        reason: String,
+    },
     /// `fmi2Instantiate` returned no instance.
     #[error("fmi2Instantiate of {instance} failed: {reason}{}{}", with_colon(message), host_hint(&format!("{reason}{}", with_colon(message))))]
     Instantiate {
@@ -316,6 +325,9 @@ impl Component {
         }
         if !md.co_simulation {
             return Err(RunError::NotCoSimulation { instance: name.into(), path: file });
+        }
+        if super::pyhost::is_pythonfmu(&md, &dir) {
+            super::pyhost::ensure().map_err(|reason| RunError::PythonHost { instance: name.into(), reason })?;
         }
         Ok(Component {
             name: name.into(),
