@@ -23,6 +23,8 @@ Results are NumPy structured arrays: ``time`` and one column per recorded name.
 from __future__ import annotations
 
 import ctypes
+import functools
+import os
 import shutil
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
@@ -65,6 +67,16 @@ _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pend
 __all__ = ["MasterError", "System"]
 
 
+# Instances that returned fmi2Fatal, with their callbacks: never called again, never freed.
+_ABANDONED: list[tuple[FMU2Slave, object]] = []
+
+
+@functools.cache
+def _status_log_categories() -> frozenset[str]:
+    """The log categories that carry an FMU's failures (crates/core/data/system.toml)."""
+    return frozenset(_core.system_data()["status_log_categories"])
+
+
 def _vrs(values: Sequence[int]) -> ctypes.Array[Any]:
     return (fmi2ValueReference * max(1, len(values)))(*values)
 
@@ -96,6 +108,7 @@ class Component:
         self.slave: FMU2Slave | None = None
         self.unzipdir: str | None = None
         self.initialized = False
+        self.fatal = False  # a call returned fmi2Fatal: no further call (see free)
         # the FMU's log messages: the last few are kept and put into the error of a failed call
         self.log: deque[tuple[int, str]] = deque(maxlen=16)
 
@@ -127,7 +140,19 @@ class Component:
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._callbacks = cb  # the ctypes callbacks live as long as the instance
-        self.slave.instantiate(callbacks=cb)
+        # Logging on where the FMU declares the categories of its failures (the core's
+        # system.toml), restricted to them: a failing call says why, a run that goes well logs
+        # nothing. A pythonfmu model logs its Python exception only unrestricted (and declares
+        # nothing else that would log on success): on for every category. Any other FMU runs
+        # with logging off (unrestricted, it could log every step).
+        categories = [c.name for c in md.logCategories if c.name in _status_log_categories()]
+        pythonfmu = (md.generationTool or "").lower().startswith("pythonfmu") or os.path.isfile(
+            os.path.join(self.unzipdir, "resources", "slavemodule.txt")
+        )
+        self.slave.instantiate(loggingOn=bool(categories) or pythonfmu, callbacks=cb)
+        self.fatal = False
+        if categories and not pythonfmu:
+            self.slave.setDebugLogging(True, categories)
         self.initialized = False
         dll = self.slave.dll
         self.c = self.slave.component.value if hasattr(self.slave.component, "value") else self.slave.component
@@ -147,10 +172,14 @@ class Component:
         try:
             return fn(*args)
         except Exception as e:  # noqa: BLE001 - FMPy raises FMICallException, ctypes may raise others
+            if getattr(e, "status", None) == 4:
+                self.fatal = True
             why = self.last_message()
             raise MasterError(f"{what} of {self.name} failed" + (f": {why}" if why else f" ({e})")) from None
 
     def check(self, status: int, what: str, t: float) -> None:
+        if status == 4:
+            self.fatal = True
         if status > 1:
             why = self.last_message()
             raise MasterError(
@@ -192,6 +221,12 @@ class Component:
         return slave.getString(vr)[0]
 
     def free(self) -> None:
+        if self.slave is not None and self.fatal:
+            # fmi2Fatal: FMI 2.0 (§2.1.5) allows no further call, fmi2FreeInstance included
+            # (pythonfmu crashes in it after a Python exception): the instance is left as it
+            # is, its callbacks kept alive for as long as the process runs
+            _ABANDONED.append((self.slave, self._callbacks))
+            self.slave = None
         if self.slave is not None:
             if self.initialized:
                 try:

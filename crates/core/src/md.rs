@@ -91,6 +91,8 @@ pub struct ModelDescription {
     /// The same `<Unknown>`s as declared: the inputs an output lists in its `dependencies`,
     /// None where it has no such attribute (FMI 2.0's default: every input).
     pub declared_dependencies: Vec<(String, Option<Vec<String>>)>,
+    /// `<LogCategories>`, by name, in order.
+    pub log_categories: Vec<String>,
 }
 
 fn attr_f64(n: roxmltree::Node, name: &str) -> Result<Option<f64>, String> {
@@ -219,6 +221,12 @@ impl ModelDescription {
             units,
             feedthrough,
             declared_dependencies,
+            log_categories: root
+                .children()
+                .filter(|n| n.has_tag_name("LogCategories"))
+                .flat_map(|n| n.children().filter(|c| c.has_tag_name("Category")))
+                .filter_map(|c| c.attribute("name").map(str::to_string))
+                .collect(),
         })
     }
 
@@ -232,6 +240,14 @@ impl ModelDescription {
     pub fn declared_unit(&self, v: &Variable) -> Option<Unit> {
         let name = v.unit.as_ref()?;
         self.units.get(name).cloned().or_else(|| super::units::table().get(name).cloned())
+    }
+
+    /// The log categories of this FMU that carry its failures (those of
+    /// `status_log_categories` in crates/core/data/system.toml that it declares): what the
+    /// masters switch on, so that a failing call says why and a run that goes well logs nothing.
+    pub fn status_log_categories(&self) -> Vec<&str> {
+        let wanted = &super::system_data::data().status_log_categories;
+        self.log_categories.iter().filter(|c| wanted.contains(c)).map(|c| c.as_str()).collect()
     }
 
     /// Whether some output depends directly on the input `input`.

@@ -101,7 +101,11 @@ pub enum RunError {
         message: Option<String>,
     },
     /// An FMI call returned a status other than OK/Warning.
-    #[error("{function} of {instance} returned {status} at t = {time:.6} s{}", with_colon(message))]
+    #[error(
+        "{function} of {instance} returned {status} at t = {time:.6} s{}{}",
+        with_colon(message),
+        if message.is_none() && *pythonfmu { PYTHONFMU_SILENT } else { "" }
+    )]
     Call {
         /// The call (`fmi2DoStep`, ...), or what it did.
         function: String,
@@ -113,6 +117,8 @@ pub enum RunError {
         time: f64,
         /// The FMU's last logged warning or error: the model's own reason.
         message: Option<String>,
+        /// A pythonfmu model (its Python exception is not logged to this master).
+        pythonfmu: bool,
     },
     /// No such variable.
     #[error("{instance} ({model}) has no variable '{variable}'")]
@@ -272,6 +278,11 @@ pub enum RunError {
     },
 }
 
+/// Why a pythonfmu model's failure comes without its reason here.
+const PYTHONFMU_SILENT: &str = " (a pythonfmu model logs its Python exception only with logging on for \
+     every category, and its messages carry no category, which the `fmi` crate's logger cannot take: \
+     `webtension-cosim run --engine fmpy` shows the exception)";
+
 fn with_colon(message: &Option<String>) -> String {
     message.as_deref().map(|m| format!(": {m}")).unwrap_or_default()
 }
@@ -305,6 +316,9 @@ pub struct Component {
     instance: Option<InstanceCS>,
     import: Option<Fmi2Import>,
     initialized: bool,
+    /// A call of the instance returned fmi2Fatal: FMI 2.0 (§2.1.5) allows no further call,
+    /// fmi2FreeInstance included, so the instance and its library are left as they are.
+    fatal: std::cell::Cell<bool>,
 }
 
 impl Component {
@@ -340,6 +354,7 @@ impl Component {
             instance: None,
             import: None,
             initialized: false,
+            fatal: std::cell::Cell::new(false),
         })
     }
 
@@ -389,13 +404,24 @@ impl Component {
         }
         let imp = self.import.as_ref().expect("imported above");
         let _ = imp.model_description();
-        let inst = imp.instantiate_cs(&self.name, false, false).map_err(|e| RunError::Instantiate {
+        // An FMU that declares the categories of its failures (crates/core/data/system.toml)
+        // runs with logging on, restricted to them: a failing call says why, a run that goes
+        // well logs nothing. Any other runs with logging off (unrestricted, it could log every
+        // step; and a message without a category, as pythonfmu sends, would crash the `fmi`
+        // crate's logger, which reads the category as a string).
+        let categories = self.md.status_log_categories();
+        let logging = !categories.is_empty();
+        let mut inst = imp.instantiate_cs(&self.name, false, logging).map_err(|e| RunError::Instantiate {
             instance: self.name.clone(),
             reason: e.to_string(),
             message: super::log::last(&self.name),
         })?;
+        if logging {
+            let _ = Common::set_debug_logging(&mut inst, true, &categories);
+        }
         self.instance = Some(inst);
         self.initialized = false;
+        self.fatal.set(false);
         Ok(())
     }
 
@@ -737,10 +763,15 @@ impl System {
         }
         for &c in &self.order.clone() {
             let comp = &mut self.components[c];
+            super::log::clear(&comp.name);
+            if comp.fatal.get() {
+                // not called again (see terminate): a new import, a new instance
+                std::mem::forget(comp.instance.take());
+                std::mem::forget(comp.import.take());
+            }
             if comp.instance.is_none() {
                 comp.instantiate()?;
             } else {
-                super::log::clear(&comp.name);
                 comp.initialized = false;
                 let r = Common::reset(comp.inst());
                 check(r.map(|_| ()), "fmi2Reset", comp, start_time)?;
@@ -880,9 +911,15 @@ impl System {
     }
 
     /// fmi2Terminate (initialised instances) and free every instance, in reverse order.
+    /// An instance that returned fmi2Fatal is not called again (FMI 2.0 §2.1.5): it and its
+    /// library are left in memory, and the next run imports the FMU afresh.
     pub fn terminate(&mut self) {
         for &c in self.order.iter().rev() {
             let comp = &mut self.components[c];
+            if comp.fatal.get() {
+                std::mem::forget(comp.instance.take());
+                std::mem::forget(comp.import.take());
+            }
             if let Some(inst) = comp.instance.as_mut() {
                 if comp.initialized {
                     let _ = Common::terminate(inst);
@@ -905,7 +942,10 @@ fn check(r: Result<(), fmi::fmi2::Fmi2Error>, what: &str, comp: &Component, t: f
         let status = match e {
             fmi::fmi2::Fmi2Error::Discard => "fmi2Discard".to_string(),
             fmi::fmi2::Fmi2Error::Error => "fmi2Error".to_string(),
-            fmi::fmi2::Fmi2Error::Fatal => "fmi2Fatal".to_string(),
+            fmi::fmi2::Fmi2Error::Fatal => {
+                comp.fatal.set(true);
+                "fmi2Fatal".to_string()
+            }
             other => other.to_string(),
         };
         RunError::Call {
@@ -914,6 +954,7 @@ fn check(r: Result<(), fmi::fmi2::Fmi2Error>, what: &str, comp: &Component, t: f
             status,
             time: t,
             message: super::log::last(&comp.name),
+            pythonfmu: super::pyhost::is_pythonfmu(&comp.md, &comp.dir),
         }
     })
 }

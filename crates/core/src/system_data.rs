@@ -53,6 +53,8 @@ pub struct SystemData {
     pub connections: Vec<(String, String)>,
     /// What a start-up run records.
     pub record: Vec<String>,
+    /// The log categories the masters switch on where an FMU declares them.
+    pub status_log_categories: Vec<String>,
     /// The paper's set points \[kgf\].
     pub set_points_kgf: Vec<f64>,
     /// The reference table.
@@ -136,6 +138,7 @@ fn parse(text: &str) -> Result<SystemData, String> {
             .ok_or("no load_cell_feedback")?,
         connections: arr(doc.get("connections"), "connections")?.iter().map(pair).collect::<Result<_, _>>()?,
         record: strings(arr(doc.get("record"), "record")?)?,
+        status_log_categories: strings(arr(doc.get("status_log_categories"), "status_log_categories")?)?,
         set_points_kgf: f64s(doc.get("set_points_kgf").ok_or("no set_points_kgf")?, "set_points_kgf")?,
         reference: Reference {
             times,

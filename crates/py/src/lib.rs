@@ -175,6 +175,7 @@ fn system_data_of(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     out.set_item("cases", cases)?;
     out.set_item("connections", d.connections.clone())?;
     out.set_item("record", d.record.clone())?;
+    out.set_item("status_log_categories", d.status_log_categories.clone())?;
     out.set_item("set_points_kgf", d.set_points_kgf.clone())?;
     out.set_item("load_cell_feedback", d.load_cell_feedback)?;
     let reference = PyDict::new(py);
