@@ -7,6 +7,7 @@
 //! thread writes results, as they arrive: a part file every `--flush-rows` rows or 2 s.
 
 use super::contract::ContractError;
+use super::exit::CommandError;
 use super::metrics;
 use super::output::{self, Column, Named};
 use super::pair::{as_f64, Pair};
@@ -342,6 +343,51 @@ pub fn outcome(
 
 // ------------------------------------------------------------------------------ the table
 
+/// A problem of a result table (docs/studies.md, "The result table"): its files, or a table
+/// whose runs belong to another study.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TableError {
+    /// A file or folder of the table that cannot be read or written.
+    #[error("{}: {reason}", path.display())]
+    File {
+        /// The file or folder.
+        path: PathBuf,
+        /// The system's or the parser's message.
+        reason: String,
+    },
+    /// The Parquet (or CSV) reader or writer failed; its message names the file.
+    #[error("{0}")]
+    Output(String),
+    /// The parts folder holds the runs of another study (resuming would mix two studies).
+    #[error(
+        "{}: its runs so far belong to another study ({} differ: {}); give another --out or remove {}",
+        out.display(),
+        keys.join(", "),
+        changes.join("; "),
+        parts.display()
+    )]
+    OtherStudy {
+        /// The table.
+        out: PathBuf,
+        /// Its parts folder.
+        parts: PathBuf,
+        /// The keys of the study's description that differ.
+        keys: Vec<String>,
+        /// "key was X, now Y" for each.
+        changes: Vec<String>,
+    },
+}
+
+impl From<TableError> for String {
+    fn from(e: TableError) -> String {
+        e.to_string()
+    }
+}
+
+fn file_error(path: &std::path::Path) -> impl Fn(std::io::Error) -> TableError + '_ {
+    move |e| TableError::File { path: path.to_path_buf(), reason: e.to_string() }
+}
+
 /// The result table of a study: its parts folder, what it is for, its schema.
 pub struct Store {
     out: PathBuf,
@@ -425,7 +471,7 @@ impl Store {
     }
 
     /// Keeps `row` (and the trajectory of its run, written now) until the next flush.
-    pub fn add(&mut self, row: Row, trajectory: Option<&super::system::Trajectory>) -> Result<(), String> {
+    pub fn add(&mut self, row: Row, trajectory: Option<&super::system::Trajectory>) -> Result<(), TableError> {
         if let Some(tr) = trajectory {
             self.write_trajectory(&row.run_id, tr)?;
         }
@@ -495,9 +541,9 @@ impl Store {
 
     /// Creates or checks the parts folder (a folder of another study is refused, naming what
     /// differs); the rows already there.
-    pub fn open(&self) -> Result<Vec<Row>, String> {
-        std::fs::create_dir_all(&self.parts).map_err(|e| format!("{}: {e}", self.parts.display()))?;
-        for e in std::fs::read_dir(&self.parts).map_err(|e| e.to_string())?.flatten() {
+    pub fn open(&self) -> Result<Vec<Row>, TableError> {
+        std::fs::create_dir_all(&self.parts).map_err(file_error(&self.parts))?;
+        for e in std::fs::read_dir(&self.parts).map_err(file_error(&self.parts))?.flatten() {
             let n = e.file_name().to_string_lossy().to_string();
             if n.starts_with('.') && n.ends_with(".tmp") {
                 let _ = std::fs::remove_file(e.path());
@@ -506,14 +552,15 @@ impl Store {
         let marker = self.parts.join("study.json");
         if marker.exists() {
             let old: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(&marker).map_err(|e| e.to_string())?)
-                    .map_err(|e| format!("{}: {e}", marker.display()))?;
+                serde_json::from_str(&std::fs::read_to_string(&marker).map_err(file_error(&marker))?)
+                    .map_err(|e| TableError::File { path: marker.clone(), reason: e.to_string() })?;
             let keys = ["case", "axes", "stop_time", "step_size", "settle_band", "record"];
             let null = serde_json::Value::Null;
-            let diff: Vec<&str> = keys
+            let diff: Vec<String> = keys
                 .iter()
                 .copied()
                 .filter(|k| !same_number(old.get(k).unwrap_or(&null), self.description.get(k).unwrap_or(&null)))
+                .map(String::from)
                 .collect();
             if !diff.is_empty() {
                 let what: Vec<String> = diff
@@ -521,30 +568,30 @@ impl Store {
                     .map(|k| {
                         format!(
                             "{k} was {}, now {}",
-                            old.get(k).unwrap_or(&null),
-                            self.description.get(k).unwrap_or(&null)
+                            old.get(k.as_str()).unwrap_or(&null),
+                            self.description.get(k.as_str()).unwrap_or(&null)
                         )
                     })
                     .collect();
-                return Err(format!(
-                    "{}: its runs so far belong to another study ({} differ: {}); give another --out or remove {}",
-                    self.out.display(),
-                    diff.join(", "),
-                    what.join("; "),
-                    self.parts.display()
-                ));
+                return Err(TableError::OtherStudy {
+                    out: self.out.clone(),
+                    parts: self.parts.clone(),
+                    keys: diff,
+                    changes: what,
+                });
             }
         } else {
             if self.out.exists() {
                 // a finished table without its parts: its rows count
-                let (cols, kv) = output::read_parquet(&self.out)?;
-                output::write_parquet(&self.parts.join(format!("part-{:020}-imported.parquet", 0)), &cols, &kv)?;
+                let (cols, kv) = output::read_parquet(&self.out).map_err(TableError::Output)?;
+                let imported = self.parts.join(format!("part-{:020}-imported.parquet", 0));
+                output::write_parquet(&imported, &cols, &kv).map_err(TableError::Output)?;
             }
-            let text = serde_json::to_string_pretty(&self.description).map_err(|e| e.to_string())? + "\n";
+            let text = serde_json::to_string_pretty(&self.description)
+                .map_err(|e| TableError::File { path: marker.clone(), reason: e.to_string() })?
+                + "\n";
             let tmp = self.parts.join(format!(".study.json.{}.tmp", std::process::id()));
-            std::fs::write(&tmp, text)
-                .and_then(|_| std::fs::rename(&tmp, &marker))
-                .map_err(|e| format!("{}: {e}", marker.display()))?;
+            std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, &marker)).map_err(file_error(&marker))?;
         }
         self.read_parts()
     }
@@ -566,10 +613,10 @@ impl Store {
         v
     }
 
-    fn read_parts(&self) -> Result<Vec<Row>, String> {
+    fn read_parts(&self) -> Result<Vec<Row>, TableError> {
         let mut rows = Vec::new();
         for file in self.part_files() {
-            let (cols, _) = output::read_parquet(&file)?;
+            let (cols, _) = output::read_parquet(&file).map_err(TableError::Output)?;
             let col = |n: &str| cols.iter().find(|c| c.name == n).map(|c| &c.column);
             let n = cols.first().map(|c| c.column.len()).unwrap_or(0);
             for i in 0..n {
@@ -583,7 +630,10 @@ impl Store {
                     _ => None,
                 };
                 let mut row = Row {
-                    run_id: s("run_id").ok_or_else(|| format!("{}: a row without a run_id", file.display()))?,
+                    run_id: s("run_id").ok_or_else(|| TableError::File {
+                        path: file.clone(),
+                        reason: "a row without a run_id".into(),
+                    })?,
                     run_index: match col("run_index") {
                         Some(Column::I64(v)) => v[i].unwrap_or(-1),
                         _ => -1,
@@ -622,33 +672,34 @@ impl Store {
     }
 
     /// Writes the rows kept as a new part (atomically).
-    pub fn flush(&mut self) -> Result<(), String> {
+    pub fn flush(&mut self) -> Result<(), TableError> {
         if self.pending.is_empty() {
             return Ok(());
         }
         let ns = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
         let name = format!("part-{ns:020}-{}.parquet", std::process::id());
-        output::write_parquet(&self.parts.join(name), &self.columns(&self.pending), &self.metadata)?;
+        output::write_parquet(&self.parts.join(name), &self.columns(&self.pending), &self.metadata)
+            .map_err(TableError::Output)?;
         self.rows_written += self.pending.len();
         self.pending.clear();
         self.last_flush = Instant::now();
         Ok(())
     }
 
-    fn write_trajectory(&self, run_id: &str, tr: &super::system::Trajectory) -> Result<(), String> {
-        std::fs::create_dir_all(&self.trajectories).map_err(|e| format!("{}: {e}", self.trajectories.display()))?;
-        output::write_trajectory(&self.trajectories.join(format!("{run_id}.parquet")), tr)
+    fn write_trajectory(&self, run_id: &str, tr: &super::system::Trajectory) -> Result<(), TableError> {
+        std::fs::create_dir_all(&self.trajectories).map_err(file_error(&self.trajectories))?;
+        output::write_trajectory(&self.trajectories.join(format!("{run_id}.parquet")), tr).map_err(TableError::Output)
     }
 
     /// One row per run of `run_ids` (in that order), the last written of each; written to `out`.
-    pub fn consolidate(&self, run_ids: &[String]) -> Result<Vec<Row>, String> {
+    pub fn consolidate(&self, run_ids: &[String]) -> Result<Vec<Row>, TableError> {
         let rows = self.read_parts()?;
         let mut last: BTreeMap<&str, usize> = BTreeMap::new();
         for (i, r) in rows.iter().enumerate() {
             last.insert(&r.run_id, i);
         }
         let table: Vec<Row> = run_ids.iter().filter_map(|id| last.get(id.as_str()).map(|&i| rows[i].clone())).collect();
-        output::write_parquet(&self.out, &self.columns(&table), &self.metadata)?;
+        output::write_parquet(&self.out, &self.columns(&table), &self.metadata).map_err(TableError::Output)?;
         Ok(table)
     }
 }
@@ -671,40 +722,44 @@ pub struct Summary {
     pub threads: usize,
 }
 
-/// Runs `webtension sweep`; Err((message, exit code)).
-pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
+/// Runs `webtension sweep`: refused before any run ([`CommandError::Refused`], exit status
+/// 2), or a table that could not be kept once runs were made ([`CommandError::Failed`], 1).
+pub fn sweep(args: &SweepArgs) -> Result<Summary, CommandError> {
+    use CommandError::{Failed, Refused};
     let refused = |e: StudyError| {
         let lines: Vec<String> = e.problems.iter().map(|p| format!("  {p}")).collect();
         format!("the study was refused before any run:\n{}", lines.join("\n"))
     };
-    let study = study_of(args).map_err(refused)?;
+    let study = study_of(args).map_err(|e| Refused(refused(e)))?;
     if args.out.extension().and_then(|e| e.to_str()) != Some("parquet") {
-        return Err(format!(
+        return Err(Refused(format!(
             "--out {}: the result table is Parquet; give a name ending in .parquet",
             args.out.display()
-        ));
+        )));
     }
     super::log::install();
     for lib in &args.preload {
-        crate::load::preload(lib)?;
+        crate::load::preload(lib).map_err(Refused)?;
     }
-    let (plant, controller) = fmu_paths(args, &study)?;
+    let (plant, controller) = fmu_paths(args, &study).map_err(Refused)?;
     let map = args.map.as_ref().or(study.plant_map.as_ref());
     let (pair, report) = Pair::checked(&plant, &controller, map.map(|m| m.as_path()), study.assume_no_feedthrough)
-        .map_err(|e| match e {
-            super::pair::PairError::Contract(ContractError::Refused { .. }) => {
-                let lines: Vec<String> = e.to_string().lines().map(|l| format!("  {l}")).collect();
-                format!("the study was refused before any run:\n{}", lines.join("\n"))
-            }
-            e => e.to_string(),
+        .map_err(|e| {
+            Refused(match e {
+                super::pair::PairError::Contract(ContractError::Refused { .. }) => {
+                    let lines: Vec<String> = e.to_string().lines().map(|l| format!("  {l}")).collect();
+                    format!("the study was refused before any run:\n{}", lines.join("\n"))
+                }
+                e => e.to_string(),
+            })
         })?;
     if !report.summary().is_empty() && !args.quiet {
         eprintln!("{}", report.summary());
     }
     let infos = Infos { plant: &pair.plant_md, controller: &pair.controller_md, coupling: &pair.coupling };
-    let runs = study::plan(&study, &infos).map_err(refused)?;
+    let runs = study::plan(&study, &infos).map_err(|e| Refused(refused(e)))?;
     if runs.is_empty() {
-        return Err(refused(StudyError::one(study::StudyProblem::NoRuns)));
+        return Err(Refused(refused(StudyError::one(study::StudyProblem::NoRuns))));
     }
     if args.dry_run {
         for r in &runs {
@@ -715,7 +770,7 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
         return Ok(Summary { rows: 0, ran: 0, failed: 0, failed_rows: 0, seconds: 0.0, threads: 0 });
     }
     let mut store = Store::new(&args.out, &study, &pair, &runs);
-    let have = store.open()?;
+    let have = store.open().map_err(|e| Refused(e.to_string()))?;
     let done: BTreeSet<String> =
         have.iter().filter(|r| !args.retry_failed || r.status == "ok").map(|r| r.run_id.clone()).collect();
     let todo: Vec<Run> = runs.iter().filter(|r| !done.contains(&r.run_id)).cloned().collect();
@@ -750,7 +805,7 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
             .num_threads(threads)
             .thread_name(|i| format!("webtension-sweep-{i}"))
             .build()
-            .map_err(|e| format!("cannot start {threads} worker threads: {e}"))?;
+            .map_err(|e| Refused(format!("cannot start {threads} worker threads: {e}")))?;
         let next = AtomicUsize::new(0);
         let stop = AtomicBool::new(false);
         let (tx, rx) = mpsc::channel::<Result<(Row, Option<super::system::Trajectory>), String>>();
@@ -783,13 +838,13 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
                 let step = (|| -> Result<(), String> {
                     let (row, traj) = msg?;
                     failed += (row.status != "ok") as usize;
-                    store.add(row, traj.as_ref())?;
+                    store.add(row, traj.as_ref()).map_err(String::from)?;
                     bar.inc(1);
                     if failed > 0 {
                         bar.set_message(format!("failed={failed}"));
                     }
                     if store.due(args.flush_rows.max(1), 2.0) {
-                        store.flush()?;
+                        store.flush().map_err(String::from)?;
                     }
                     Ok(())
                 })();
@@ -801,12 +856,12 @@ pub fn sweep(args: &SweepArgs) -> Result<Summary, String> {
             }
         });
         bar.finish_and_clear();
-        store.flush()?;
-        result?;
+        store.flush().map_err(|e| Failed(e.to_string()))?;
+        result.map_err(Failed)?;
     }
     let seconds = t0.elapsed().as_secs_f64();
     let ids: Vec<String> = runs.iter().map(|r| r.run_id.clone()).collect();
-    let table = store.consolidate(&ids)?;
+    let table = store.consolidate(&ids).map_err(|e| Failed(e.to_string()))?;
     let failed_rows = table.iter().filter(|r| r.status != "ok").count();
     Ok(Summary { rows: table.len(), ran: todo.len(), failed, failed_rows, seconds, threads })
 }
@@ -829,7 +884,7 @@ fn val_json(v: &Val) -> serde_json::Value {
 
 /// `webtension sweep` as the command line runs it.
 pub fn main(args: &SweepArgs) -> Result<(), crate::exit::CommandError> {
-    let s = sweep(args).map_err(crate::exit::CommandError::Refused)?;
+    let s = sweep(args)?;
     if s.threads > 0 {
         println!(
             "wrote {}: {} rows ({} run now on {} threads in {:.2} s, {:.0} runs/s, {} failed)",

@@ -176,3 +176,24 @@ fn a_plan_lists_every_problem_as_a_typed_variant() {
     assert!(matches!(&study::plan(&unknown, &infos).expect_err("no Case9").problems[..],
         [StudyProblem::UnknownCase { case, .. }] if case == "Case9"));
 }
+
+#[test]
+fn a_result_table_of_another_study_is_refused_as_a_typed_error() {
+    use webtension_core::sweep::{Store, TableError};
+    let (Some(plant), Some(controller)) = (common::fmu("WebPlant"), common::fmu("TensionController")) else {
+        return;
+    };
+    let pair = Pair::open(&plant, &controller, Default::default(), false).expect("the FMUs");
+    let infos = Infos { plant: &pair.plant_md, controller: &pair.controller_md, coupling: &pair.coupling };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.parquet");
+    let first = study::Study::default();
+    let runs = study::plan(&first, &infos).expect("plan");
+    assert!(Store::new(&out, &first, &pair, &runs).open().expect("a new table").is_empty());
+    let other = study::Study { stop_time: 5.0, ..Default::default() };
+    let runs = study::plan(&other, &infos).expect("plan");
+    let e = Store::new(&out, &other, &pair, &runs).open().expect_err("another study");
+    let TableError::OtherStudy { keys, changes, .. } = &e else { panic!("{e:?}") };
+    assert_eq!(keys, &["stop_time"]);
+    assert_eq!(changes, &["stop_time was 10.0, now 5.0"]);
+}

@@ -883,11 +883,14 @@ struct ResultStore {
 #[pymethods]
 impl ResultStore {
     /// Creates or checks the parts folder; the rows already there (dicts as `add` takes).
-    /// Raises ResumeError for the folder of another study, naming what differs.
+    /// Raises ResumeError for the folder of another study, naming what differs, and OSError
+    /// for a folder or file that cannot be read or written.
     fn open<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        use webtension_core::sweep::TableError;
         let rows = match self.store.lock().expect("store").open() {
             Ok(r) => r,
-            Err(e) => return raise(py, "ResumeError", e),
+            Err(e @ TableError::OtherStudy { .. }) => return raise(py, "ResumeError", e),
+            Err(e) => return Err(pyo3::exceptions::PyOSError::new_err(e.to_string())),
         };
         let out = PyList::empty(py);
         for r in &rows {
