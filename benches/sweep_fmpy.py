@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Benchmark (not a test): the 200-run mismatch study of issue 10 under FMPy + Dask, 1 and 2 workers.
+"""Benchmark (not a test): the 200-run mismatch study (docs/studies.md) under FMPy + Dask, 1 and 2 workers.
 
     .venv/bin/python benches/sweep_fmpy.py [--workers 1 2] [--runs-per-axis 5 5 8]
 

@@ -1,4 +1,4 @@
-"""Case 5 through the FMUs (issue 15, docs/model.md §6, docs/case5.md): friction identified online.
+"""Case 5 through the FMUs (docs/model.md §6, docs/case5.md): friction identified online.
 
 The numbers asserted are the issue's requirements, with the spec's friction (docs/model.md §4):
 b and C within 10 % of the plant's by 7 s; over 5-10 s the largest tension deviation at most

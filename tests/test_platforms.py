@@ -1,4 +1,4 @@
-"""The FMUs' platforms (README "Platforms", issue 8): what each binary is, exports and needs,
+"""The FMUs' platforms (README "Platforms"): what each binary is, exports and needs,
 that the win64 binaries behave exactly as the linux64 ones, and that the build is reproducible.
 
 The binaries are read with the system's tools (binutils, mingw-w64's objdump), independently of
@@ -160,6 +160,9 @@ def test_fmu_carries_win64_and_linux64_and_is_small(model):
         f"binaries/linux64/{model}.so",
         f"binaries/win64/{model}.dll",
         "documentation/index.html",
+        "documentation/interface.md",
+        "documentation/simulink.md",
+        "documentation/modelica.md",
     ]
     size = path.stat().st_size
     assert size <= FMU_MAX_BYTES, f"{path.name} is {size} bytes (at most {FMU_MAX_BYTES})"

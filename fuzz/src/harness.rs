@@ -34,7 +34,7 @@ pub type Clock = fn() -> Duration;
 pub struct Limits {
     /// Measures the calls; `None`: no time limit (the regression tests assert behaviour only).
     pub clock: Option<Clock>,
-    /// The longest any single call may take (issue 14: a host's watchdog must never fire).
+    /// The longest any single call may take (a host's watchdog must never fire).
     pub call_limit: Duration,
     /// After this much time in one input, the rest of its calls are skipped (so an input of
     /// many legitimately long steps stays within libFuzzer's per-input timeout).

@@ -23,7 +23,7 @@ pub fn thread_cpu_time() -> Duration {
 pub const INSTRUMENTATION_SLOWDOWN: u32 = 3;
 
 /// The limits of the fuzz targets: no call may take more than 0.5 s of CPU time of the shipped
-/// build (issue 14), that is [`INSTRUMENTATION_SLOWDOWN`] times 0.5 s here; an input stops
+/// build, that is [`INSTRUMENTATION_SLOWDOWN`] times 0.5 s here; an input stops
 /// after 0.2 s in all, so with libFuzzer's `-timeout=3` (scripts/fuzz) only a hang is a timeout.
 pub const LIMITS: harness::Limits = harness::Limits {
     clock: Some(thread_cpu_time),

@@ -33,7 +33,7 @@ CASE = "Case5"
 FRICTION = ("controller.b_est", "controller.C_est")
 RECORD5 = (*RECORD, *FRICTION)
 
-# The issue's requirements (issue 15, docs/model.md §6.3)
+# Case 5's requirements (docs/model.md §6.3)
 T_ESTIMATE = 7.0  # s: b_est, C_est within ESTIMATE_TOLERANCE of the plant's by then
 ESTIMATE_TOLERANCE = 0.10
 WINDOW = (5.0, 10.0)  # s: the window of the largest deviation, Case 5 against Case 4

@@ -147,6 +147,15 @@ pub fn dated_model_description(model: &str, date: i64) -> Result<String, String>
     Ok(format!("{} generationDateAndTime=\"{}\"{}", &xml[..end], xs_date_time(date), &xml[end..]))
 }
 
+/// The texts each FMU carries in `documentation/` beside `index.html` (the repository's docs as
+/// they were when it was built): the interface and the import guides, so that the FMU alone is
+/// enough to wire it.
+pub const DOCUMENTS: [(&str, &str); 3] = [
+    ("interface.md", include_str!("../../../docs/interface.md")),
+    ("simulink.md", include_str!("../../../docs/simulink.md")),
+    ("modelica.md", include_str!("../../../docs/modelica.md")),
+];
+
 /// The `documentation/index.html` of a model of this crate.
 pub fn documentation_of(model: &str) -> Result<String, String> {
     match model {
@@ -549,6 +558,9 @@ pub fn package(model: &str, binaries: &[(Platform, PathBuf)], out: &Path, date: 
             entries.push((platform.entry(model), data, 0o755));
         }
         entries.push(("documentation/index.html".into(), html.as_bytes(), 0o644));
+        for (name, text) in DOCUMENTS {
+            entries.push((format!("documentation/{name}"), text.as_bytes(), 0o644));
+        }
         for (name, data, mode) in entries {
             z.start_file(name.as_str(), opts.unix_permissions(mode)).map_err(|e| format!("zip {name}: {e}"))?;
             z.write_all(data).map_err(|e| format!("zip {name}: {e}"))?;

@@ -51,6 +51,14 @@ fn packaged_model_descriptions_match_the_code() {
         let mut html = String::new();
         z.by_name("documentation/index.html").unwrap().read_to_string(&mut html).unwrap();
         assert!(html.contains("tension") && html.contains("<table>"));
+        assert!(!html.contains("source repository"), "{model}: the documentation points to no repository");
+        // the interface and the import guides, as text, as the repository has them
+        for (name, text) in webtension_cli::package::DOCUMENTS {
+            let mut doc = String::new();
+            z.by_name(&format!("documentation/{name}")).unwrap().read_to_string(&mut doc).unwrap();
+            assert_eq!(doc, text, "{model}.fmu: documentation/{name}");
+            assert!(html.contains(&format!("<code>{name}</code>")), "{model}: index.html names {name}");
+        }
     }
 }
 

@@ -313,7 +313,7 @@ mod tests {
         assert_eq!(host.do_step(0.0, 1e-3), OK);
     }
 
-    /// Finding 1 of issue 14: time 2^54 and next_k 2^64 - 5 with a valid checksum hung doStep.
+    /// Found by fuzzing (docs/fuzzing.md): time 2^54 and next_k 2^64 - 5 with a valid checksum hung doStep.
     #[test]
     fn a_sample_counter_that_does_not_belong_to_the_time_is_refused() {
         let (values, mut st) = real_state(10);

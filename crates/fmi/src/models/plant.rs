@@ -176,7 +176,7 @@ mod tests {
     use crate::fmi2::testutil::{my_log, TestHost, ERROR, OK};
     use crate::fmi2::{craft_state, Phase, Start};
 
-    /// Finding 3 of issue 14: a state with NaN tension or speeds, or Inf, was accepted.
+    /// Found by fuzzing (docs/fuzzing.md): a state with NaN tension or speeds, or Inf, was accepted.
     #[test]
     fn non_finite_or_impossible_plant_states_are_refused() {
         let values = Values::from_table(&VARS);
