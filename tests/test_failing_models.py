@@ -10,6 +10,9 @@ with logging on). Each master ends that run only, with exit status 1 (README, "E
   cannot take pythonfmu's messages) with the command that shows it;
 - a study: the failed runs are rows with that error, the table is written, exit status 1.
 
+And a plant whose tension turns NaN: the controller refuses the value when it is set, and both
+engines end the run with that refusal (the input named, the time given).
+
 Before the fix the FMPy engine dropped the message and the core's engine died of a segfault
 (exit status 139) freeing the instance after fmi2Fatal, which FMI 2.0 does not allow.
 """
@@ -44,6 +47,35 @@ def failing_fmu(tmp_path_factory):
     )
     assert out.returncode == 0, out.stderr
     return str(d / "FailingPlant.fmu")
+
+
+@pytest.fixture(scope="module")
+def nan_fmu(tmp_path_factory):
+    """The example plant whose tension turns NaN from t = 0.5 s on."""
+    src = (EXAMPLES / "py_web_plant.py").read_text(encoding="utf-8")
+    src = src.replace("class PyWebPlant(Fmi2Slave):", "class NanPlant(Fmi2Slave):")
+    tail = "        self.x = x\n        return True"
+    assert tail in src
+    src = src.replace(
+        tail, '        self.x = [float("nan"), *x[1:]] if current_time >= 0.5 else x\n        return True'
+    )
+    d = tmp_path_factory.mktemp("nan")
+    (d / "nan_plant.py").write_text(src, encoding="utf-8")
+    out = subprocess.run(
+        [sys.executable, "-m", "pythonfmu", "build", "-f", str(d / "nan_plant.py"), "-d", str(d)],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 0, out.stderr
+    return str(d / "NanPlant.fmu")
+
+
+@pytest.mark.parametrize("engine", ["fmpy", "native"])
+def test_a_nan_output_ends_the_run_naming_the_input_that_refused_it(nan_fmu, tmp_path, engine):
+    r = cosim("run", "--case", "Case4", "--plant", nan_fmu, "--assume-no-feedthrough", "--engine", engine, cwd=tmp_path)
+    assert r.returncode == 1, (r.returncode, r.stderr[-2000:])
+    assert 'fmi2SetReal: "tension_meas" = NaN is not a finite number' in r.stderr, r.stderr
+    assert "t = 0.501000 s" in r.stderr, r.stderr
 
 
 def cosim(*args, cwd):
