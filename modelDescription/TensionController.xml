@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TensionController" guid="{311ba708-6ef7-f1be-08b0-5277a92a668c}" description="Observer-based web tension controller with Coulomb friction, bearing friction and inertia compensation (Lin 2003), digital at sample_period" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TensionController" guid="{55a0fe99-657f-e47a-3546-e64ef0144991}" description="Observer-based web tension controller with Coulomb friction, bearing friction and inertia compensation (Lin 2003), digital at sample_period" author="webtension developers" version="0.1.0" copyright="MIT OR Apache-2.0" license="MIT OR Apache-2.0" generationTool="webtension 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TensionController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"><BaseUnit/></Unit>
@@ -64,7 +64,7 @@
     <ScalarVariable name="R_r_est" valueReference="10" description="Online rewind radius estimate (30)" causality="output" variability="discrete" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="v_ref" valueReference="11" description="Surface speed reference of the start-up profile" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="v_ref" valueReference="11" description="Surface speed reference: the start-up profile's, or speed_ref" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
     <ScalarVariable name="J_u_est" valueReference="12" description="Online unwind inertia estimate J(R_u_est)" causality="output" variability="discrete" initial="calculated">
@@ -187,15 +187,21 @@
     <ScalarVariable name="adapt_excitation" valueReference="51" description="Friction adaptation: b and C are separated while the speed regressor changes by this fraction within 50 adapt_tau" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0" start="0.07"/>
     </ScalarVariable>
+    <ScalarVariable name="speed_ref_external" valueReference="52" description="Speed reference from the input speed_ref (the line's speed master) instead of the start-up profile t_hold, accel, v_final" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="speed_ref" valueReference="53" description="The line's surface-speed reference, used with speed_ref_external (else ignored)" causality="input" variability="continuous">
+      <Real unit="m/s" start="0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
       <Unknown index="7" dependencies="1 3 5 6" dependenciesKind="dependent dependent dependent dependent"/>
-      <Unknown index="8" dependencies="2 4" dependenciesKind="dependent dependent"/>
+      <Unknown index="8" dependencies="2 4 54" dependenciesKind="dependent dependent dependent"/>
       <Unknown index="9" dependencies="1 3" dependenciesKind="dependent dependent"/>
       <Unknown index="10" dependencies="3" dependenciesKind="dependent"/>
       <Unknown index="11" dependencies="4" dependenciesKind="dependent"/>
-      <Unknown index="12" dependencies="" dependenciesKind=""/>
+      <Unknown index="12" dependencies="54" dependenciesKind="dependent"/>
       <Unknown index="13" dependencies="3" dependenciesKind="dependent"/>
       <Unknown index="14" dependencies="" dependenciesKind=""/>
       <Unknown index="15" dependencies="" dependenciesKind=""/>

@@ -43,6 +43,7 @@ impl ClosedLoop {
             theta_r: y.theta_r,
             tension_meas: y.tension,
             tension_ref: self.tension_ref,
+            speed_ref: 0.0,
         }
     }
 

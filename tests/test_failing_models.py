@@ -29,45 +29,33 @@ from test_rust_master import rust_master  # noqa: F401 - the fixture
 REASON = "RuntimeError('unwind roll empty')"
 
 
+def plant_variant(tmp_path_factory, name: str, old: str, new: str) -> str:
+    """The example pythonfmu plant as class ``name``, with its source line(s) ``old`` made ``new``."""
+    src = (EXAMPLES / "py_web_plant.py").read_text(encoding="utf-8")
+    assert old in src
+    src = src.replace("class PyWebPlant(Fmi2Slave):", f"class {name}(Fmi2Slave):").replace(old, new)
+    d = tmp_path_factory.mktemp(name)
+    (d / "plant.py").write_text(src, encoding="utf-8")
+    cmd = [sys.executable, "-m", "pythonfmu", "build", "-f", str(d / "plant.py"), "-d", str(d)]
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    return str(d / f"{name}.fmu")
+
+
 @pytest.fixture(scope="module")
 def failing_fmu(tmp_path_factory):
-    src = (EXAMPLES / "py_web_plant.py").read_text(encoding="utf-8")
-    src = src.replace("class PyWebPlant(Fmi2Slave):", "class FailingPlant(Fmi2Slave):")
+    """The example plant whose do_step raises from t = 0.5 s on."""
     head = "    def do_step(self, current_time, step_size):\n"
-    assert head in src
-    src = src.replace(
-        head, head + "        if current_time >= 0.5:\n            raise RuntimeError('unwind roll empty')\n"
-    )
-    d = tmp_path_factory.mktemp("failing")
-    (d / "failing_plant.py").write_text(src, encoding="utf-8")
-    out = subprocess.run(
-        [sys.executable, "-m", "pythonfmu", "build", "-f", str(d / "failing_plant.py"), "-d", str(d)],
-        capture_output=True,
-        text=True,
-    )
-    assert out.returncode == 0, out.stderr
-    return str(d / "FailingPlant.fmu")
+    fail = "        if current_time >= 0.5:\n            raise RuntimeError('unwind roll empty')\n"
+    return plant_variant(tmp_path_factory, "FailingPlant", head, head + fail)
 
 
 @pytest.fixture(scope="module")
 def nan_fmu(tmp_path_factory):
     """The example plant whose tension turns NaN from t = 0.5 s on."""
-    src = (EXAMPLES / "py_web_plant.py").read_text(encoding="utf-8")
-    src = src.replace("class PyWebPlant(Fmi2Slave):", "class NanPlant(Fmi2Slave):")
     tail = "        self.x = x\n        return True"
-    assert tail in src
-    src = src.replace(
-        tail, '        self.x = [float("nan"), *x[1:]] if current_time >= 0.5 else x\n        return True'
-    )
-    d = tmp_path_factory.mktemp("nan")
-    (d / "nan_plant.py").write_text(src, encoding="utf-8")
-    out = subprocess.run(
-        [sys.executable, "-m", "pythonfmu", "build", "-f", str(d / "nan_plant.py"), "-d", str(d)],
-        capture_output=True,
-        text=True,
-    )
-    assert out.returncode == 0, out.stderr
-    return str(d / "NanPlant.fmu")
+    nan = '        self.x = [float("nan"), *x[1:]] if current_time >= 0.5 else x\n        return True'
+    return plant_variant(tmp_path_factory, "NanPlant", tail, nan)
 
 
 @pytest.mark.parametrize("engine", ["fmpy", "native"])

@@ -53,6 +53,10 @@ pub struct ControllerInputs {
     pub tension_meas: f64,
     /// Tension set point \[N\].
     pub tension_ref: f64,
+    /// The line's surface-speed reference \[m/s\], used in place of the start-up profile when
+    /// `speed_ref_external` is set.
+    #[serde(default)]
+    pub speed_ref: f64,
 }
 
 impl ControllerInputs {
@@ -65,6 +69,7 @@ impl ControllerInputs {
             ("theta_r", self.theta_r),
             ("tension_meas", self.tension_meas),
             ("tension_ref", self.tension_ref),
+            ("speed_ref", self.speed_ref),
         ] {
             if !v.is_finite() {
                 return Err(format!("input {n} = {v} must be finite"));
@@ -451,7 +456,8 @@ impl Controller {
             Feedback::LoadCell => (t_obs, inputs.tension_meas),
         };
         let tension_error = inputs.tension_ref - t_fb;
-        let v_ref = self.profile.velocity_from(self.ramp, t);
+        // the line's own speed master, or the start-up profile (docs/model.md §3.2)
+        let v_ref = if p.speed_ref_external { inputs.speed_ref } else { self.profile.velocity_from(self.ramp, t) };
         let speed_error = v_ref / R_r - inputs.omega_r;
         Evaluation {
             out: ControllerOutputs {

@@ -132,6 +132,7 @@ param_table! {
         adapt_sd_C0: f64 = ADAPT_SD_C0, "N.m", Positive, Fixed, "Friction adaptation: prior standard deviation of C about C_hat";
         adapt_omega_min: f64 = ADAPT_OMEGA_MIN, "rad/s", Positive, Fixed, "Friction adaptation: a roll slides (and its data count) above this speed";
         adapt_excitation: f64 = ADAPT_EXCITATION, "1", Positive, Fixed, "Friction adaptation: b and C are separated while the speed regressor changes by this fraction within 50 adapt_tau";
+        speed_ref_external: bool = false, "", Any, Fixed, "Speed reference from the input speed_ref (the line's speed master) instead of the start-up profile t_hold, accel, v_final";
     }
 }
 

@@ -451,6 +451,7 @@ fn bumpless_start_at_constant_speed() {
         theta_r: 0.0,
         tension_meas: T_REF,
         tension_ref: T_REF,
+        speed_ref: 0.0,
     };
     c.initialize(&inp);
     let R_u = 0.035 - 40e-6 * 300.0 / (2.0 * PI);
@@ -900,4 +901,23 @@ fn case5_follows_a_friction_change_that_stale_case4_cannot() {
     let (e4, e5, stale) = (rms_dev(&steady4, 10.0, 20.0), rms_dev(&case5, 10.0, 20.0), rms_dev(&stale4, 10.0, 20.0));
     assert!(e5 <= 2.0 * e4, "Case 5 after the change {e5} N vs Case 4's steady {e4} N");
     assert!(stale > 5.0 * e5, "stale Case 4 {stale} N");
+}
+
+#[test]
+fn an_external_speed_reference_replaces_the_profile_and_is_ignored_without_the_flag() {
+    let rest = rest_inputs(T_REF);
+    // at t = 5 s the internal profile is at 0.7 * 3 = 2.1 m/s
+    let k = 5000;
+    let internal = Controller::new(ControllerParams::default()).unwrap();
+    let with = ControllerInputs { speed_ref: 1.25, ..rest };
+    assert_eq!(internal.outputs(k, &with).v_ref, internal.outputs(k, &rest).v_ref);
+    assert!((internal.outputs(k, &rest).v_ref - 2.1).abs() < 1e-12);
+    let p = ControllerParams { speed_ref_external: true, ..ControllerParams::default() };
+    let mut external = Controller::new(p).unwrap();
+    external.initialize(&rest);
+    assert_eq!(external.outputs(k, &with).v_ref, 1.25);
+    // the speed loop acts on the reference given: more speed asked, more rewind voltage
+    assert!(external.outputs(k, &with).u_r > external.outputs(k, &rest).u_r);
+    let bad = ControllerInputs { speed_ref: f64::NAN, ..rest };
+    assert_eq!(bad.validate().unwrap_err(), "input speed_ref = NaN must be finite");
 }

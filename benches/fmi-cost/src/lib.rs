@@ -400,6 +400,7 @@ fn inputs(x: [f64; 6]) -> ControllerInputs {
         theta_r: x[3],
         tension_meas: x[4],
         tension_ref: x[5],
+        speed_ref: 0.0,
     }
 }
 

@@ -367,7 +367,9 @@ impl<M: Model> Instance<M> {
         if categories.is_empty() {
             self.logger.enabled = [on; 5];
         } else {
-            let mut enabled = self.logger.enabled;
+            // FMI 2.0 §2.1.5: with loggingOn and categories, only those categories are logged;
+            // with loggingOff, those are switched off
+            let mut enabled = if on { [false; 5] } else { self.logger.enabled };
             for c in categories {
                 match Category::ALL.iter().find(|k| k.name() == c) {
                     Some(k) => enabled[k.index()] = on,

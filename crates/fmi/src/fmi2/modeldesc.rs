@@ -256,6 +256,16 @@ pub fn model_description(info: &ModelInfo, vars: &[VarDef]) -> Result<String, St
     write_xml(info, vars, &g)
 }
 
+/// What every FMU's `documentation/` holds beside this page (the packager puts the texts there).
+const FOLDER: &str = "<p>This folder also holds the interface as text: <code>interface.md</code> (every variable,
+the timing, the coupling and the start values a master must set), <code>simulink.md</code> and
+<code>modelica.md</code> (wiring, block settings, the start values that matter, and what a wrong
+wiring looks like, for Simulink's FMU Import block, OpenModelica and Dymola). They refer to other
+documents of the webtension project (<code>model.md</code>: the equations and the cases;
+<code>plant-contract.md</code>: the contract a plant of your own meets), which are not part of
+the FMU.</p>
+";
+
 /// `documentation/index.html`: the model's description, its variables and units.
 pub fn documentation_html(info: &ModelInfo, vars: &[VarDef]) -> Result<String, String> {
     let g = guid(info, vars)?;
@@ -272,6 +282,7 @@ pub fn documentation_html(info: &ModelInfo, vars: &[VarDef]) -> Result<String, S
         v = info.version
     );
     h.push_str(info.documentation);
+    h.push_str(FOLDER);
     for (title, causalities) in [
         ("Inputs", &[Causality::Input][..]),
         ("Outputs", &[Causality::Output][..]),

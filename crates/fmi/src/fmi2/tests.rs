@@ -375,3 +375,32 @@ fn a_state_a_little_past_stop_time_that_a_step_reached_restores() {
     assert_eq!(h.do_step(1.0 + 0.5e-6, 1e-3), ERROR);
     assert!(my_log().iter().any(|m| m.contains("goes past stopTime")));
 }
+
+/// FMI 2.0 §2.1.5: `fmi2SetDebugLogging(fmi2True, n > 0, categories)` logs only those
+/// categories (the masters switch on only the categories of failures: a run that goes well
+/// logs nothing); with all categories on, the initialization event is logged.
+#[test]
+fn debug_logging_with_categories_logs_only_those_categories() {
+    let initialized = |restrict: bool| {
+        let h = TestHost::<Toy>::new();
+        // SAFETY: a live toy instance; `cats` outlives the call.
+        unsafe {
+            assert_eq!(abi::set_debug_logging::<Toy>(h.c, 1, 0, std::ptr::null()), OK);
+            if restrict {
+                let names = [
+                    std::ffi::CString::new("logStatusWarning").unwrap(),
+                    std::ffi::CString::new("logStatusError").unwrap(),
+                ];
+                let cats: Vec<*const std::ffi::c_char> = names.iter().map(|c| c.as_ptr()).collect();
+                assert_eq!(abi::set_debug_logging::<Toy>(h.c, 1, cats.len(), cats.as_ptr()), OK);
+            }
+            let before = my_log().len();
+            abi::setup_experiment::<Toy>(h.c, 0, 0.0, 0.0, 0, 0.0);
+            abi::enter_initialization_mode::<Toy>(h.c);
+            abi::exit_initialization_mode::<Toy>(h.c);
+            my_log()[before..].to_vec()
+        }
+    };
+    assert!(initialized(false).iter().any(|l| l.contains("initialized at t = 0 s")), "{:?}", initialized(false));
+    assert_eq!(initialized(true), Vec::<String>::new());
+}

@@ -620,11 +620,26 @@ pub const fn param_vr(first: usize, table: &[ParamDef], name: &str) -> usize {
 /// }
 /// // V::u_u: fmi2::Real, V::COUNT == 2, IO: [VarDef; 2]
 /// ```
+///
+/// `struct X => ROWS @ (OFFSET) { ... }` declares a table whose value references start at
+/// `OFFSET`: variables appended after others (a model's parameters), so that a new version adds
+/// variables without moving any value reference. Each table goes in a module of its own.
 #[macro_export]
 macro_rules! var_table {
     (
         $(#[$meta:meta])*
         $vis:vis struct $handles:ident => $rows:ident {
+            $($body:tt)*
+        }
+    ) => {
+        $crate::var_table! {
+            $(#[$meta])*
+            $vis struct $handles => $rows @ (0) { $($body)* }
+        }
+    };
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $handles:ident => $rows:ident @ ($offset:expr) {
             $(
                 $id:ident : $ty:ident = $ctor:ident ( $($arg:expr),* $(,)? ) $( . $m:ident ( $($marg:expr),* $(,)? ) )*
             ),* $(,)?
@@ -645,11 +660,11 @@ macro_rules! var_table {
             pub const COUNT: usize = [$(stringify!($id)),*].len();
             $(
                 #[doc = concat!("`", stringify!($id), "`")]
-                pub const $id: $crate::fmi2::$ty = $crate::fmi2::$ty::at(__VarIndex::$id as usize);
+                pub const $id: $crate::fmi2::$ty = $crate::fmi2::$ty::at(__VarIndex::$id as usize + $offset);
             )*
         }
 
-        /// The input and output rows (value reference = index).
+        /// The input and output rows (value reference = index + the table's offset).
         $vis const $rows: [$crate::fmi2::VarDef; [$(stringify!($id)),*].len()] = [
             $( $crate::fmi2::VarDef::$ctor(stringify!($id), $($arg),*) $( .$m($($marg),*) )* ),*
         ];

@@ -50,22 +50,50 @@ var_table! {
             V::tension_meas.vr(),
             V::tension_ref.vr()
         ]),
-        u_r: Real = real_output("V", D, "Rewind drive voltage").depends(&[V::omega_r.vr(), V::theta_r.vr()]),
+        u_r: Real = real_output("V", D, "Rewind drive voltage").depends(&[
+            V::omega_r.vr(),
+            V::theta_r.vr(),
+            appended::V2::speed_ref.vr()
+        ]),
         tension_est: Real = real_output("N", D, "Observer's tension estimate (Song's formula with feedback=2)")
             .display("kgf")
             .depends(&[V::omega_u.vr(), V::theta_u.vr()]),
         R_u_est: Real = real_output("m", D, "Online unwind radius estimate (29)").depends(&[V::theta_u.vr()]),
         R_r_est: Real = real_output("m", D, "Online rewind radius estimate (30)").depends(&[V::theta_r.vr()]),
-        v_ref: Real = real_output("m/s", D, "Surface speed reference of the start-up profile"),
+        v_ref: Real = real_output("m/s", D, "Surface speed reference: the start-up profile's, or speed_ref")
+            .depends(&[appended::V2::speed_ref.vr()]),
         J_u_est: Real = real_output("kg.m2", D, "Online unwind inertia estimate J(R_u_est)").depends(&[V::theta_u.vr()]),
         b_est: Real = real_output("N.m.s/rad", D, "Bearing friction the observer uses: b_hat, or its online estimate (friction_adaptation)"),
         C_est: Real = real_output("N.m", D, "Coulomb friction the observer uses: C_hat, or its online estimate (friction_adaptation)"),
     }
 }
 
-const N_VARS: usize = V::COUNT + ControllerParams::COUNT;
-const VAR_ROWS: [VarDef; N_VARS] =
-    concat::<{ V::COUNT }, { ControllerParams::COUNT }, N_VARS>(IO, param_rows(&ControllerParams::TABLE));
+/// The variables added after the parameters (their value references follow the parameters', so
+/// that no earlier value reference moved).
+mod appended {
+    use super::{ControllerParams, C, V};
+    use crate::var_table;
+
+    var_table! {
+        /// Typed handles of the inputs appended after the parameters.
+        pub struct V2 => IO2 @ (V::COUNT + ControllerParams::COUNT) {
+            speed_ref: Real = real_input(
+                "m/s",
+                0.0,
+                C,
+                "The line's surface-speed reference, used with speed_ref_external (else ignored)"
+            ),
+        }
+    }
+}
+use appended::{IO2, V2};
+
+const N_FIRST: usize = V::COUNT + ControllerParams::COUNT;
+const N_VARS: usize = N_FIRST + V2::COUNT;
+const VAR_ROWS: [VarDef; N_VARS] = concat::<N_FIRST, { V2::COUNT }, N_VARS>(
+    concat::<{ V::COUNT }, { ControllerParams::COUNT }, N_FIRST>(IO, param_rows(&ControllerParams::TABLE)),
+    IO2,
+);
 /// TensionController's variable table: inputs and outputs, then the controller parameters.
 pub static VARS: [VarDef; N_VARS] = VAR_ROWS;
 
@@ -82,6 +110,7 @@ fn inputs_from(v: &Values) -> ControllerInputs {
         theta_r: v.real(V::theta_r),
         tension_meas: v.real(V::tension_meas),
         tension_ref: v.real(V::tension_ref),
+        speed_ref: v.real(V2::speed_ref),
     }
 }
 
