@@ -13,6 +13,20 @@ MARK = "@@webtension-doc-command-{}@@"
 PROGRESS = re.compile(r"^runs: .*\|")
 
 
+def normalize(text: str, run_ids: bool = True) -> str:
+    """``text`` without what differs from run to run: GUIDs, timings, progress bars, and unless
+    ``run_ids`` (deterministic for a build) the run ids."""
+    text = re.sub(r"\{?[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}\}?", "<guid>", text)
+    if not run_ids:
+        text = re.sub(r"\b[0-9a-f]{16}\b", "<run id>", text)
+    text = re.sub(r"[0-9.]+ ms\b", "<t> ms", text)
+    text = re.sub(r"\([0-9]+ ns per step\)", "(<t> ns per step)", text)
+    text = re.sub(r"(wall_s\s+)[0-9.]+ s", r"\1<t> s", text)
+    text = re.sub(r"in [0-9.]+ s, [0-9.]+ runs/s", "in <t> s, <n> runs/s", text)
+    lines = [line.rstrip() for line in text.strip("\n").split("\n") if not PROGRESS.match(line)]
+    return "\n".join(lines)
+
+
 def console_blocks(lines: list[str], start: int = 0, end: int | None = None):
     """[(first, last, [(command, expected output)])]: the console blocks of ``lines[start:end]``,
     each with its line range (the lines between the fences) and its steps."""

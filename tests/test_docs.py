@@ -24,20 +24,10 @@ from pathlib import Path
 
 import pytest
 from conftest import DIST, REPO
-from docrun import PROGRESS, console_blocks, run_all, write_outputs
+from docrun import console_blocks, normalize, run_all, write_outputs
 from test_rust_master import rust_master  # noqa: F401 - the fixture
 
 DOCS = [REPO / "README.md", *sorted(p for p in (REPO / "docs").glob("*.md") if p.name != "plant-contract.md")]
-
-
-def normalize(text: str) -> str:
-    text = re.sub(r"\{?[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}\}?", "<guid>", text)
-    text = re.sub(r"[0-9.]+ ms\b", "<t> ms", text)
-    text = re.sub(r"\([0-9]+ ns per step\)", "(<t> ns per step)", text)
-    text = re.sub(r"(wall_s\s+)[0-9.]+ s", r"\1<t> s", text)
-    text = re.sub(r"in [0-9.]+ s, [0-9.]+ runs/s", "in <t> s, <n> runs/s", text)
-    lines = [line.rstrip() for line in text.strip("\n").split("\n") if not PROGRESS.match(line)]
-    return "\n".join(lines)
 
 
 RUN = [d for d in DOCS if "```console" in d.read_text(encoding="utf-8")]

@@ -20,10 +20,9 @@ Before the fix the FMPy engine dropped the message and the core's engine died of
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
-from conftest import DIST, EXAMPLES, REPO
+from conftest import DIST, EXAMPLES
 from test_rust_master import rust_master  # noqa: F401 - the fixture
 
 REASON = "RuntimeError('unwind roll empty')"
@@ -104,4 +103,3 @@ def test_a_study_keeps_the_failures_as_rows_and_exits_with_1(failing_fmu, tmp_pa
     t = pq.read_table(out).to_pylist()
     assert [row["status"] for row in t] == ["failed", "failed"]
     assert all(REASON in row["error"] and "t = 0.500000 s" in row["error"] for row in t), t
-    assert Path(out).exists() and REPO.exists()

@@ -7,22 +7,14 @@ the diff before committing it).
 """
 
 import os
-import re
 import sys
 from pathlib import Path
 
 from conftest import DIST, REPO
-from docrun import console_blocks, run_all, write_outputs
+from docrun import console_blocks, normalize, run_all, write_outputs
 
 DOC = REPO / "docs" / "plant-contract.md"
 SECTION = "## 6. Walk-through"
-
-
-def normalize(text: str) -> str:
-    text = re.sub(r"\{?[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}\}?", "<guid>", text)
-    text = re.sub(r"\b[0-9a-f]{16}\b", "<run id>", text)
-    text = re.sub(r"(wall_s\s+)[0-9.]+ s", r"\1<s> s", text)
-    return "\n".join(line.rstrip() for line in text.strip("\n").split("\n"))
 
 
 def test_the_walk_through_runs_as_written(tmp_path):
@@ -42,4 +34,4 @@ def test_the_walk_through_runs_as_written(tmp_path):
         write_outputs(DOC, lines, blocks, outputs)
         return
     for (command, expected), actual in zip(steps, outputs):
-        assert normalize(actual) == normalize(expected), f"$ {command}\n{actual}"
+        assert normalize(actual, run_ids=False) == normalize(expected, run_ids=False), f"$ {command}\n{actual}"

@@ -36,6 +36,9 @@ def si(value: Raw, unit: str | None = None, base: float | None = None) -> float:
 def system_data() -> dict[str, Any]:
     """The cases, connections, record set, set points and reference table of the core."""
 
+def failure_logging(unzipdir: str) -> tuple[bool, list[str]]:
+    """(a pythonfmu model, the failure log categories it declares) of an extracted FMU."""
+
 def model_info(fmu: str) -> dict[str, Any]:
     """What the core reads of an FMU's model description. Raises MasterError."""
 

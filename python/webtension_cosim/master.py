@@ -23,8 +23,6 @@ Results are NumPy structured arrays: ``time`` and one column per recorded name.
 from __future__ import annotations
 
 import ctypes
-import functools
-import os
 import shutil
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
@@ -69,12 +67,6 @@ __all__ = ["MasterError", "System"]
 
 # Instances that returned fmi2Fatal, with their callbacks: never called again, never freed.
 _ABANDONED: list[tuple[FMU2Slave, object]] = []
-
-
-@functools.cache
-def _status_log_categories() -> frozenset[str]:
-    """The log categories that carry an FMU's failures (crates/core/data/system.toml)."""
-    return frozenset(_core.system_data()["status_log_categories"])
 
 
 def _vrs(values: Sequence[int]) -> ctypes.Array[Any]:
@@ -145,10 +137,7 @@ class Component:
         # nothing. A pythonfmu model logs its Python exception only unrestricted (and declares
         # nothing else that would log on success): on for every category. Any other FMU runs
         # with logging off (unrestricted, it could log every step).
-        categories = [c.name for c in md.logCategories if c.name in _status_log_categories()]
-        pythonfmu = (md.generationTool or "").lower().startswith("pythonfmu") or os.path.isfile(
-            os.path.join(self.unzipdir, "resources", "slavemodule.txt")
-        )
+        pythonfmu, categories = _core.failure_logging(str(self.unzipdir))
         self.slave.instantiate(loggingOn=bool(categories) or pythonfmu, callbacks=cb)
         self.fatal = False
         if categories and not pythonfmu:

@@ -36,11 +36,6 @@ pub fn install() {
     }
 }
 
-/// ": <the last warning or error of `instance` on this thread>", or "".
-pub fn last_message(instance: &str) -> String {
-    LAST.with(|l| l.borrow().get(instance).map(|m| format!(": {m}")).unwrap_or_default())
-}
-
 /// The last warning or error of `instance` on this thread, if any.
 pub fn last(instance: &str) -> Option<String> {
     LAST.with(|l| l.borrow().get(instance).cloned())

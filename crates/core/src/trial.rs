@@ -448,7 +448,7 @@ fn judge(
     check: &'static str,
     variable: &'static str,
     ratio: f64,
-    hint: &dyn Fn(f64) -> Option<(&'static str, String)>,
+    hint: &dyn Fn(f64) -> Option<(Vec<&'static str>, String)>,
 ) {
     if !ratio.is_finite() {
         return;
@@ -459,13 +459,10 @@ fn judge(
     }
     match scale_factor(ratio) {
         Some((factor, unit)) => {
-            let (variable, looks_like) = hint(factor).unwrap_or((variable, format!("{variable} looks like {unit}")));
-            // the variable at fault, and any other the hint names ("... and omega_u like rpm")
-            suspects.0.push(variable);
-            let words: Vec<&str> = looks_like.split(|c: char| !(c.is_alphanumeric() || c == '_')).collect();
-            suspects.0.extend(
-                OUTPUTS.iter().chain(&["u_u", "u_r", "v_u", "v_r", "R_u", "R_r"]).filter(|v| words.contains(v)),
-            );
+            // the variables at fault (the first is the one the problem names)
+            let (vars, looks_like) = hint(factor).unwrap_or((vec![variable], format!("{variable} looks like {unit}")));
+            let variable = vars[0];
+            suspects.0.extend(vars);
             report.problems.push(ContractError::ScaleError { check, variable, ratio, factor, looks_like })
         }
         None => report.warnings.push(format!(
@@ -502,9 +499,11 @@ fn consistency(report: &mut Report, line: &Line, [off, brake, drive]: &[Series; 
         if moved.abs() > 1e-6 {
             let ratio = (th[th.len() - 1] - th[0]) / moved;
             judge(report, s, check, omega, ratio, &|f| match f {
-                f if is(f, RPM) => Some((omega, format!("{omega} looks like rpm: ×0.1047"))),
-                f if is(f, DEG) => Some((theta, format!("{theta} looks like degrees: ×0.01745"))),
-                f if is(f, 6.0) => Some((theta, format!("{theta} looks like degrees and {omega} like rpm"))),
+                f if is(f, RPM) => Some((vec![omega], format!("{omega} looks like rpm: ×0.1047"))),
+                f if is(f, DEG) => Some((vec![theta], format!("{theta} looks like degrees: ×0.01745"))),
+                f if is(f, 6.0) => {
+                    Some((vec![theta, omega], format!("{theta} looks like degrees and {omega} like rpm")))
+                }
                 _ => None,
             });
         }
@@ -522,9 +521,9 @@ fn consistency(report: &mut Report, line: &Line, [off, brake, drive]: &[Series; 
         if w[k].abs() > 1e-6 && rs[k] != 0.0 {
             let ratio = vs[k] / (rs[k] * w[k]);
             judge(report, s, check, r, ratio, &|f| match f {
-                f if is(f, 1e-3) => Some((r, format!("{r} looks like mm: ×0.001"))),
-                f if is(f, 1e3) => Some((v, format!("{v} looks like mm/s: ×0.001"))),
-                f if is(f, RPM) => Some((omega, format!("{omega} looks like rpm: ×0.1047"))),
+                f if is(f, 1e-3) => Some((vec![r], format!("{r} looks like mm: ×0.001"))),
+                f if is(f, 1e3) => Some((vec![v], format!("{v} looks like mm/s: ×0.001"))),
+                f if is(f, RPM) => Some((vec![omega], format!("{omega} looks like rpm: ×0.1047"))),
                 _ => None,
             });
         }
@@ -540,9 +539,9 @@ fn consistency(report: &mut Report, line: &Line, [off, brake, drive]: &[Series; 
         if w.len() > 2 && w.iter().all(|x| *x > 0.0) && read.abs() > 0.0 {
             let implied = (line.j_u * (w[w.len() - 1] - w[0]) + line.c_u * span + line.b_u * integral(w)) / line.r_u0;
             judge(report, s, check, "tension", implied / read, &|f| match f {
-                f if is(f, 1e3) => Some(("tension", "tension looks like kN: ×1000".into())),
-                f if is(f, 1e-3) => Some(("tension", "tension looks like mN: ×0.001".into())),
-                f if is(f, webtension::G0) => Some(("tension", "tension looks like kgf: ×9.807".into())),
+                f if is(f, 1e3) => Some((vec!["tension"], "tension looks like kN: ×1000".into())),
+                f if is(f, 1e-3) => Some((vec!["tension"], "tension looks like mN: ×0.001".into())),
+                f if is(f, webtension::G0) => Some((vec!["tension"], "tension looks like kgf: ×9.807".into())),
                 _ => None,
             });
         }
@@ -561,9 +560,9 @@ fn consistency(report: &mut Report, line: &Line, [off, brake, drive]: &[Series; 
         let (w_on, w_off) = (series.col(omega)[1], off.col(omega)[1]);
         let measured = j * (w_on - w_off) / STEP + c * (sign(w_on) - sign(w_off));
         judge(report, s, check, input, measured / torque, &|f| match f {
-            f if is(f, 1e3) => Some((input, format!("{input} looks like mV: ×1000 too strong"))),
-            f if is(f, 1e-3) => Some((input, format!("{input} looks like kV: ×1000 too weak"))),
-            f if is(f, 1.0 / RPM) => Some((omega, format!("{omega} looks like rpm: ×0.1047"))),
+            f if is(f, 1e3) => Some((vec![input], format!("{input} looks like mV: ×1000 too strong"))),
+            f if is(f, 1e-3) => Some((vec![input], format!("{input} looks like kV: ×1000 too weak"))),
+            f if is(f, 1.0 / RPM) => Some((vec![omega], format!("{omega} looks like rpm: ×0.1047"))),
             _ => None,
         });
     }

@@ -175,7 +175,6 @@ fn system_data_of(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     out.set_item("cases", cases)?;
     out.set_item("connections", d.connections.clone())?;
     out.set_item("record", d.record.clone())?;
-    out.set_item("status_log_categories", d.status_log_categories.clone())?;
     out.set_item("set_points_kgf", d.set_points_kgf.clone())?;
     out.set_item("load_cell_feedback", d.load_cell_feedback)?;
     let reference = PyDict::new(py);
@@ -221,6 +220,24 @@ fn md_dict<'py>(py: Python<'py>, md: &ModelDescription) -> PyResult<Bound<'py, P
     d.set_item("variables", vars)?;
     d.set_item("feedthrough", md.feedthrough.clone())?;
     Ok(d)
+}
+
+/// How an FMU extracted in `unzipdir` logs its failures: (a pythonfmu model, the log categories
+/// of failures it declares), the core's rules (`pyhost::is_pythonfmu`,
+/// `ModelDescription::status_log_categories`).
+#[pyfunction]
+fn failure_logging(py: Python<'_>, unzipdir: &str) -> PyResult<(bool, Vec<String>)> {
+    let dir = std::path::Path::new(unzipdir);
+    let md = std::fs::read_to_string(dir.join("modelDescription.xml"))
+        .map_err(|e| e.to_string())
+        .and_then(|xml| ModelDescription::parse(&xml));
+    match md {
+        Ok(md) => Ok((
+            webtension_core::pyhost::is_pythonfmu(&md, dir),
+            md.status_log_categories().into_iter().map(String::from).collect(),
+        )),
+        Err(e) => raise(py, "MasterError", format!("{unzipdir}: {e}")),
+    }
 }
 
 /// What the core reads of an FMU's model description (from the extraction cache).
@@ -1030,6 +1047,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // thread, so that the native engine's errors carry the FMU's own message
     webtension_core::log::install();
     m.add_function(wrap_pyfunction!(units_table, m)?)?;
+    m.add_function(wrap_pyfunction!(failure_logging, m)?)?;
     m.add_function(wrap_pyfunction!(check_plant, m)?)?;
     m.add_function(wrap_pyfunction!(si, m)?)?;
     m.add_function(wrap_pyfunction!(system_data_of, m)?)?;
